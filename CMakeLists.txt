@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.25)
+project(bounce VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(BOUNCE_BUILD_TESTS "Build the test suite" ON)
+option(BOUNCE_BUILD_APPS "Build the apps" ON)
+
+include(cmake/Dependencies.cmake)
+include(cmake/Shaders.cmake)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+
+add_subdirectory(shaders)
+add_subdirectory(framegraph)
+add_subdirectory(engine)
+add_subdirectory(passes)
+if(BOUNCE_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(BOUNCE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,5 @@
+file(GLOB WALKTHROUGH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(WALKTHROUGH_SOURCES)
+  add_executable(walkthrough ${WALKTHROUGH_SOURCES})
+  target_link_libraries(walkthrough PRIVATE bounce_passes bounce_engine)
+endif()

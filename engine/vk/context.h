@@ -1,0 +1,99 @@
+#pragma once
+// Vulkan instance, physical device choice, logical device and one universal queue.
+// Works on Mesa lavapipe and on any Vulkan 1.2+ GPU with synchronization2 and dynamic
+// rendering (core in 1.3, extensions in 1.2). Prefers a discrete GPU unless
+// ContextOptions::deviceIndex picks one. With validation on, every message of the
+// Khronos validation layer (warning or error) is recorded; tests fail on any.
+#include <vulkan/vulkan.h>
+
+#include <functional>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace bounce::vk {
+
+struct ContextOptions {
+  bool validation = false;              // enable VK_LAYER_KHRONOS_validation + messenger
+  int deviceIndex = -1;                 // -1: choose (discrete > integrated > virtual > cpu)
+  std::vector<const char*> instanceExtensions;  // e.g. from glfwGetRequiredInstanceExtensions
+  bool swapchain = false;               // require VK_KHR_swapchain on the device
+  bool printValidation = true;          // also print messages to stderr as they arrive
+};
+
+struct DeviceInfo {
+  uint32_t index;
+  std::string name;
+  VkPhysicalDeviceType type;
+  uint32_t apiVersion;
+};
+
+class Context {
+ public:
+  explicit Context(const ContextOptions& options = {});
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  // All physical devices an instance sees (for --list-devices / --device N).
+  static std::vector<DeviceInfo> listDevices();
+
+  VkInstance instance() const { return instance_; }
+  VkPhysicalDevice physicalDevice() const { return physical_; }
+  VkDevice device() const { return device_; }
+  VkQueue queue() const { return queue_; }
+  uint32_t queueFamily() const { return queueFamily_; }
+  const VkPhysicalDeviceProperties& properties() const { return properties_; }
+  // "llvmpipe (LLVM 15.0.6, 256 bits) / Mesa 22.3.6" style description.
+  std::string deviceDescription() const;
+
+  bool timestampsSupported() const { return timestampValidBits_ != 0; }
+  double timestampPeriodNs() const { return properties_.limits.timestampPeriod; }
+  bool debugUtils() const { return debugUtils_; }  // labels and object names available
+
+  // Validation messages (warnings and errors) seen so far.
+  size_t validationMessageCount() const;
+  std::vector<std::string> validationMessages() const;
+  void clearValidationMessages();
+
+  uint32_t findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags flags) const;
+
+  // Records commands into a one-time command buffer, submits and waits for completion.
+  void submitAndWait(const std::function<void(VkCommandBuffer)>& record) const;
+
+  // Debug-utils helpers (no-ops without the extension).
+  void setName(VkObjectType type, uint64_t handle, const char* name) const;
+  void beginLabel(VkCommandBuffer cmd, const char* name) const;
+  void endLabel(VkCommandBuffer cmd) const;
+
+  VkCommandPool commandPool() const { return pool_; }
+
+ private:
+  static VkBool32 VKAPI_PTR messengerCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                              VkDebugUtilsMessageTypeFlagsEXT types,
+                                              const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                              void* user);
+
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  uint32_t queueFamily_ = 0;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  VkPhysicalDeviceProperties properties_{};
+  VkPhysicalDeviceMemoryProperties memory_{};
+  uint32_t timestampValidBits_ = 0;
+  bool debugUtils_ = false;
+  bool printValidation_ = true;
+  std::string driverInfo_;
+
+  PFN_vkCmdBeginDebugUtilsLabelEXT beginLabel_ = nullptr;
+  PFN_vkCmdEndDebugUtilsLabelEXT endLabel_ = nullptr;
+  PFN_vkSetDebugUtilsObjectNameEXT setName_ = nullptr;
+
+  mutable std::mutex messagesMutex_;
+  std::vector<std::string> messages_;
+};
+
+}  // namespace bounce::vk
