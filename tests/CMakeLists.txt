@@ -6,7 +6,13 @@ include(GoogleTest)
 #   vulkan  - lavapipe with the validation layer; any validation message fails (tests/vulkan)
 #   scene   - whole scenes and frames (tests/scene)
 bounce_library(bounce_test_support ${CMAKE_CURRENT_SOURCE_DIR}/support bounce_passes bounce_engine GTest::gtest)
-target_compile_definitions(bounce_test_support INTERFACE
+get_target_property(support_type bounce_test_support TYPE)
+if(support_type STREQUAL "INTERFACE_LIBRARY")
+  set(support_scope INTERFACE)
+else()
+  set(support_scope PUBLIC)
+endif()
+target_compile_definitions(bounce_test_support ${support_scope}
   BOUNCE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
   BOUNCE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 

@@ -7,11 +7,21 @@
 #include <vulkan/vulkan.h>
 
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
 namespace bounce::vk {
+
+// Validation messages, shared so that messages raised while the device and instance are
+// destroyed can still be read after the Context is gone (tests check it last).
+struct MessageLog {
+  mutable std::mutex mutex;
+  std::vector<std::string> messages;
+  size_t count() const { std::lock_guard lock(mutex); return messages.size(); }
+  std::vector<std::string> all() const { std::lock_guard lock(mutex); return messages; }
+};
 
 struct ContextOptions {
   bool validation = false;              // enable VK_LAYER_KHRONOS_validation + messenger
@@ -19,6 +29,33 @@ struct ContextOptions {
   std::vector<const char*> instanceExtensions;  // e.g. from glfwGetRequiredInstanceExtensions
   bool swapchain = false;               // require VK_KHR_swapchain on the device
   bool printValidation = true;          // also print messages to stderr as they arrive
+  bool syncValidation = true;           // with validation: also VK_EXT_validation_features sync checks
+  std::shared_ptr<MessageLog> log;      // where messages go; created when null
+};
+
+// What a device offers, reduced to what bounce requires; kept apart from Vulkan queries so the
+// requirement check is testable without a GPU.
+struct DeviceCapabilities {
+  std::string name;
+  uint32_t apiVersion = 0;
+  bool synchronization2 = false;
+  bool dynamicRendering = false;
+  bool graphicsComputeQueue = false;
+  bool swapchainExtension = false;
+  bool timestampsOnQueue = false;
+};
+
+// Returns one line per missing requirement ("<device>: missing <feature> (<how to get it>)").
+std::vector<std::string> missingRequirements(const DeviceCapabilities& caps, bool needSwapchain);
+
+// Device entry points that differ between Vulkan 1.3 core and 1.2 + KHR extensions.
+struct DeviceFunctions {
+  PFN_vkCmdPipelineBarrier2 cmdPipelineBarrier2 = nullptr;
+  PFN_vkCmdBeginRendering cmdBeginRendering = nullptr;
+  PFN_vkCmdEndRendering cmdEndRendering = nullptr;
+  PFN_vkCmdBeginDebugUtilsLabelEXT cmdBeginDebugUtilsLabel = nullptr;  // null without debug utils
+  PFN_vkCmdEndDebugUtilsLabelEXT cmdEndDebugUtilsLabel = nullptr;
+  PFN_vkSetDebugUtilsObjectNameEXT setDebugUtilsObjectName = nullptr;
 };
 
 struct DeviceInfo {
@@ -55,6 +92,7 @@ class Context {
   size_t validationMessageCount() const;
   std::vector<std::string> validationMessages() const;
   void clearValidationMessages();
+  std::shared_ptr<MessageLog> messageLog() const { return log_; }
 
   uint32_t findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags flags) const;
 
@@ -67,6 +105,7 @@ class Context {
   void endLabel(VkCommandBuffer cmd) const;
 
   VkCommandPool commandPool() const { return pool_; }
+  const DeviceFunctions& fn() const { return fn_; }
 
  private:
   static VkBool32 VKAPI_PTR messengerCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
@@ -88,12 +127,9 @@ class Context {
   bool printValidation_ = true;
   std::string driverInfo_;
 
-  PFN_vkCmdBeginDebugUtilsLabelEXT beginLabel_ = nullptr;
-  PFN_vkCmdEndDebugUtilsLabelEXT endLabel_ = nullptr;
-  PFN_vkSetDebugUtilsObjectNameEXT setName_ = nullptr;
+  DeviceFunctions fn_;
 
-  mutable std::mutex messagesMutex_;
-  std::vector<std::string> messages_;
+  std::shared_ptr<MessageLog> log_;
 };
 
 }  // namespace bounce::vk
