@@ -102,6 +102,7 @@ DeviceCapabilities queryCapabilities(VkPhysicalDevice pd) {
   caps.graphicsComputeQueue = universalFamily(pd, &tsBits) >= 0;
   caps.timestampsOnQueue = tsBits != 0;
   caps.swapchainExtension = hasExtension(exts, VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+  caps.pushDescriptor = hasExtension(exts, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
   return caps;
 }
 
@@ -118,6 +119,7 @@ std::vector<std::string> missingRequirements(const DeviceCapabilities& caps, boo
   if (!caps.dynamicRendering)
     miss("feature dynamicRendering (Vulkan 1.3 core or VK_KHR_dynamic_rendering)");
   if (!caps.graphicsComputeQueue) miss("a queue family with both graphics and compute");
+  if (!caps.pushDescriptor) miss("extension VK_KHR_push_descriptor");
   if (needSwapchain && !caps.swapchainExtension) miss("extension VK_KHR_swapchain");
   return missing;
 }
@@ -270,7 +272,7 @@ Context::Context(const ContextOptions& options)
 
   // --- logical device
   const bool is13 = properties_.apiVersion >= VK_API_VERSION_1_3;
-  std::vector<const char*> devExts;
+  std::vector<const char*> devExts{VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
   if (options.swapchain) devExts.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
   if (!is13) {
     devExts.push_back(VK_KHR_SYNCHRONIZATION_2_EXTENSION_NAME);
@@ -291,6 +293,7 @@ Context::Context(const ContextOptions& options)
   features.features.fragmentStoresAndAtomics = supported.fragmentStoresAndAtomics;
   features.features.shaderStorageImageWriteWithoutFormat = supported.shaderStorageImageWriteWithoutFormat;
   features.features.depthClamp = supported.depthClamp;
+  features.features.imageCubeArray = supported.imageCubeArray;
 
   const float priority = 1.0f;
   VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
@@ -317,6 +320,8 @@ Context::Context(const ContextOptions& options)
       reinterpret_cast<PFN_vkCmdBeginRendering>(load("vkCmdBeginRendering", "vkCmdBeginRenderingKHR"));
   fn_.cmdEndRendering =
       reinterpret_cast<PFN_vkCmdEndRendering>(load("vkCmdEndRendering", "vkCmdEndRenderingKHR"));
+  fn_.cmdPushDescriptorSet =
+      reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(vkGetDeviceProcAddr(device_, "vkCmdPushDescriptorSetKHR"));
   if (debugUtils_) {
     fn_.cmdBeginDebugUtilsLabel = reinterpret_cast<PFN_vkCmdBeginDebugUtilsLabelEXT>(
         vkGetInstanceProcAddr(instance_, "vkCmdBeginDebugUtilsLabelEXT"));

@@ -1,7 +1,8 @@
 #pragma once
 // Vulkan instance, physical device choice, logical device and one universal queue.
 // Works on Mesa lavapipe and on any Vulkan 1.2+ GPU with synchronization2 and dynamic
-// rendering (core in 1.3, extensions in 1.2). Prefers a discrete GPU unless
+// rendering (core in 1.3, extensions in 1.2) and VK_KHR_push_descriptor (passes bind their
+// per-frame resources with push descriptors, so no descriptor set outlives a frame). Prefers a discrete GPU unless
 // ContextOptions::deviceIndex picks one. With validation on, every message of the
 // Khronos validation layer (warning or error) is recorded; tests fail on any.
 #include <vulkan/vulkan.h>
@@ -42,6 +43,7 @@ struct DeviceCapabilities {
   bool dynamicRendering = false;
   bool graphicsComputeQueue = false;
   bool swapchainExtension = false;
+  bool pushDescriptor = false;
   bool timestampsOnQueue = false;
 };
 
@@ -53,6 +55,7 @@ struct DeviceFunctions {
   PFN_vkCmdPipelineBarrier2 cmdPipelineBarrier2 = nullptr;
   PFN_vkCmdBeginRendering cmdBeginRendering = nullptr;
   PFN_vkCmdEndRendering cmdEndRendering = nullptr;
+  PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
   PFN_vkCmdBeginDebugUtilsLabelEXT cmdBeginDebugUtilsLabel = nullptr;  // null without debug utils
   PFN_vkCmdEndDebugUtilsLabelEXT cmdEndDebugUtilsLabel = nullptr;
   PFN_vkSetDebugUtilsObjectNameEXT setDebugUtilsObjectName = nullptr;

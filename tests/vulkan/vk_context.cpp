@@ -39,16 +39,17 @@ TEST(ContextRequirements, NamesEveryMissingFeature) {
   caps.apiVersion = VK_API_VERSION_1_1;
   caps.graphicsComputeQueue = true;
   const auto missing = vk::missingRequirements(caps, /*needSwapchain=*/true);
-  ASSERT_EQ(missing.size(), 4u);
+  ASSERT_EQ(missing.size(), 5u);
   EXPECT_NE(missing[0].find("Vulkan 1.2"), std::string::npos);
   EXPECT_NE(missing[1].find("synchronization2"), std::string::npos);
   EXPECT_NE(missing[2].find("dynamicRendering"), std::string::npos);
-  EXPECT_NE(missing[3].find("VK_KHR_swapchain"), std::string::npos);
+  EXPECT_NE(missing[3].find("VK_KHR_push_descriptor"), std::string::npos);
+  EXPECT_NE(missing[4].find("VK_KHR_swapchain"), std::string::npos);
   for (const auto& m : missing) EXPECT_EQ(m.rfind("Old GPU: missing", 0), 0u) << m;
 }
 
 TEST(ContextRequirements, AcceptsACompleteDevice) {
-  vk::DeviceCapabilities caps{"Good GPU", VK_API_VERSION_1_3, true, true, true, true, true};
+  vk::DeviceCapabilities caps{"Good GPU", VK_API_VERSION_1_3, true, true, true, true, true, true};
   EXPECT_TRUE(vk::missingRequirements(caps, true).empty());
 }
 
