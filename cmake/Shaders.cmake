@@ -14,9 +14,9 @@ function(bounce_add_shaders target)
     add_custom_command(
       OUTPUT ${header}
       COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -g0
-              -I${CMAKE_SOURCE_DIR}/shaders --vn ${var} -o ${header} ${src}
-      DEPENDS ${src} ${CMAKE_SOURCE_DIR}/shaders/shared.h
-      IMPLICIT_DEPENDS CXX ${src}
+              -I${CMAKE_SOURCE_DIR}/shaders --vn ${var} --depfile ${header}.d -o ${header} ${src}
+      DEPENDS ${src}
+      DEPFILE ${header}.d
       COMMENT "GLSL -> SPIR-V ${name}.${stage}"
       VERBATIM)
     list(APPEND headers ${header})

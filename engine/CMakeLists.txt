@@ -19,8 +19,10 @@ bounce_engine_module(image PkgConfig::STB OpenEXR::OpenEXR)
 bounce_engine_module(scene glm::glm TinyGLTF::TinyGLTF PkgConfig::STB)
 bounce_engine_module(colour bounce_engine_vk PkgConfig::OCIO)
 bounce_engine_module(profile glm::glm)
+bounce_engine_module(camera glm::glm)
+bounce_engine_module(render bounce_engine_vk bounce_engine_scene)
 
 add_library(bounce_engine INTERFACE)
 target_link_libraries(bounce_engine INTERFACE
   bounce_engine_vk bounce_engine_image bounce_engine_scene bounce_engine_colour
-  bounce_engine_profile bounce_framegraph Threads::Threads)
+  bounce_engine_profile bounce_engine_camera bounce_engine_render bounce_framegraph Threads::Threads)

@@ -1,19 +1,77 @@
-// Layouts and constants shared by GLSL and C++. Included by every shader and by passes/.
+// Layouts and constants shared by GLSL and C++ (std140 / std430 compatible: vec4 and mat4
+// members only). Included by the shaders and by passes/.
 #ifndef BOUNCE_SHADERS_SHARED_H
 #define BOUNCE_SHADERS_SHARED_H
 
 #ifdef __cplusplus
+#include <cstdint>
 #include <glm/glm.hpp>
 namespace bounce::gpu {
 using vec2 = glm::vec2;
 using vec3 = glm::vec3;
 using vec4 = glm::vec4;
+using uvec4 = glm::uvec4;
 using mat4 = glm::mat4;
 using uint = uint32_t;
-#define BOUNCE_SHARED_END }
-#else
-#define BOUNCE_SHARED_END
 #endif
 
-BOUNCE_SHARED_END
+#define BOUNCE_LIGHT_POINT 0
+#define BOUNCE_LIGHT_SPOT 1
+#define BOUNCE_LIGHT_DIRECTIONAL 2
+#define BOUNCE_LIGHT_AREA 3
+
+#define BOUNCE_MAX_LIGHTS 16
+#define BOUNCE_MAX_SHADOW_CUBES 4
+#define BOUNCE_MAX_SHADOW_2D 4
+
+#define BOUNCE_SHADOW_NONE 0
+#define BOUNCE_SHADOW_CUBE 1
+#define BOUNCE_SHADOW_2D 2
+
+// Flags in FrameUniforms::counts.y
+#define BOUNCE_FRAME_INDIRECT 1u
+
+// Flags in MaterialPush::flags
+#define BOUNCE_MATERIAL_TEXTURED 1u
+#define BOUNCE_MATERIAL_MASK 2u
+#define BOUNCE_MATERIAL_DOUBLE_SIDED 4u
+
+struct GpuLight {
+  vec4 position;      // xyz world position (area: centre), w: BOUNCE_LIGHT_*
+  vec4 direction;     // xyz direction light travels (area: emitting normal), w: range (0: infinite)
+  vec4 radiance;      // rgb: colour * intensity (area: emitted radiance), w: area
+  vec4 cone;          // x: cos outer, y: cos inner, z: shadow layer (cube index or 2D layer), w: BOUNCE_SHADOW_*
+  vec4 extentU;       // area: half-edge vectors (corners = centre +- U +- V)
+  vec4 extentV;
+  mat4 shadowMatrix;  // 2D shadows: world -> shadow clip space
+  vec4 shadowParams;  // x: near, y: far (cube), z: normal offset (world units), w: texel size
+};
+
+struct FrameUniforms {
+  mat4 viewProj;
+  vec4 cameraPosition;  // xyz, w: exposure scale (unused by forward)
+  uvec4 counts;         // x: light count, y: BOUNCE_FRAME_* flags
+  vec4 params;          // x: indirect scale
+  GpuLight lights[BOUNCE_MAX_LIGHTS];
+};
+
+struct MaterialPush {
+  vec4 baseColor;  // linear factor
+  vec4 emissive;   // rgb radiance, w: alpha cutoff
+  uvec4 flags;     // x: BOUNCE_MATERIAL_*
+};
+
+struct ShadowPush {
+  mat4 viewProj;
+  vec4 baseColorCutoff;  // rgb unused, a: alpha factor; w (in flags) cutoff
+  uvec4 flags;           // x: BOUNCE_MATERIAL_*, y: cutoff as float bits
+};
+
+struct DisplayPush {
+  vec4 params;  // x: exposure scale (2^EV), y: output width, z: output height
+};
+
+#ifdef __cplusplus
+}  // namespace bounce::gpu
+#endif
 #endif

@@ -1,0 +1,187 @@
+#include "engine/vk/pipeline.h"
+
+#include <utility>
+
+#include "engine/vk/check.h"
+#include "engine/vk/context.h"
+
+namespace bounce::vk {
+
+VkShaderModule createShaderModule(const Context& ctx, std::span<const uint32_t> spirv) {
+  VkShaderModuleCreateInfo ci{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  ci.codeSize = spirv.size_bytes();
+  ci.pCode = spirv.data();
+  VkShaderModule m;
+  BOUNCE_VK(vkCreateShaderModule(ctx.device(), &ci, nullptr, &m));
+  return m;
+}
+
+Pipeline::~Pipeline() {
+  if (!ctx) return;
+  VkDevice d = ctx->device();
+  if (pipeline) vkDestroyPipeline(d, pipeline, nullptr);
+  if (layout) vkDestroyPipelineLayout(d, layout, nullptr);
+  if (setLayout) vkDestroyDescriptorSetLayout(d, setLayout, nullptr);
+}
+
+Pipeline::Pipeline(Pipeline&& o) noexcept { *this = std::move(o); }
+
+Pipeline& Pipeline::operator=(Pipeline&& o) noexcept {
+  if (this != &o) {
+    this->~Pipeline();
+    ctx = std::exchange(o.ctx, nullptr);
+    pipeline = std::exchange(o.pipeline, VK_NULL_HANDLE);
+    layout = std::exchange(o.layout, VK_NULL_HANDLE);
+    setLayout = std::exchange(o.setLayout, VK_NULL_HANDLE);
+    bindPoint = o.bindPoint;
+  }
+  return *this;
+}
+
+namespace {
+
+void createLayout(const Context& ctx, Pipeline& p, const std::vector<Binding>& bindings, uint32_t pushBytes,
+                  VkShaderStageFlags pushStages) {
+  std::vector<VkDescriptorSetLayoutBinding> b;
+  for (const Binding& x : bindings) b.push_back({x.binding, x.type, x.count, x.stages, nullptr});
+  VkDescriptorSetLayoutCreateInfo sci{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  sci.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
+  sci.bindingCount = uint32_t(b.size());
+  sci.pBindings = b.data();
+  BOUNCE_VK(vkCreateDescriptorSetLayout(ctx.device(), &sci, nullptr, &p.setLayout));
+  VkPushConstantRange range{pushStages, 0, pushBytes};
+  VkPipelineLayoutCreateInfo lci{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  lci.setLayoutCount = 1;
+  lci.pSetLayouts = &p.setLayout;
+  lci.pushConstantRangeCount = pushBytes ? 1 : 0;
+  lci.pPushConstantRanges = &range;
+  BOUNCE_VK(vkCreatePipelineLayout(ctx.device(), &lci, nullptr, &p.layout));
+}
+
+}  // namespace
+
+Pipeline createComputePipeline(const Context& ctx, std::span<const uint32_t> spirv,
+                               const std::vector<Binding>& bindings, uint32_t pushConstantBytes, const char* name) {
+  Pipeline p;
+  p.ctx = &ctx;
+  p.bindPoint = VK_PIPELINE_BIND_POINT_COMPUTE;
+  createLayout(ctx, p, bindings, pushConstantBytes, VK_SHADER_STAGE_COMPUTE_BIT);
+  VkShaderModule module = createShaderModule(ctx, spirv);
+  VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+  ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+  ci.stage.module = module;
+  ci.stage.pName = "main";
+  ci.layout = p.layout;
+  VkResult r = vkCreateComputePipelines(ctx.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &p.pipeline);
+  vkDestroyShaderModule(ctx.device(), module, nullptr);
+  BOUNCE_VK(r);
+  ctx.setName(VK_OBJECT_TYPE_PIPELINE, uint64_t(p.pipeline), name);
+  return p;
+}
+
+Pipeline createGraphicsPipeline(const Context& ctx, const GraphicsPipelineDesc& d) {
+  Pipeline p;
+  p.ctx = &ctx;
+  p.bindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+  createLayout(ctx, p, d.bindings, d.pushConstantBytes, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
+
+  VkShaderModule vs = createShaderModule(ctx, d.vertexSpirv);
+  VkShaderModule fs = d.fragmentSpirv.empty() ? VK_NULL_HANDLE : createShaderModule(ctx, d.fragmentSpirv);
+  VkPipelineShaderStageCreateInfo stages[2]{};
+  stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vs, "main"};
+  stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, fs, "main"};
+
+  VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+  vi.vertexBindingDescriptionCount = uint32_t(d.vertexBindings.size());
+  vi.pVertexBindingDescriptions = d.vertexBindings.data();
+  vi.vertexAttributeDescriptionCount = uint32_t(d.vertexAttributes.size());
+  vi.pVertexAttributeDescriptions = d.vertexAttributes.data();
+  VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
+  ia.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+  VkPipelineViewportStateCreateInfo vp{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
+  vp.viewportCount = 1;
+  vp.scissorCount = 1;
+  VkPipelineRasterizationStateCreateInfo rs{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
+  rs.polygonMode = VK_POLYGON_MODE_FILL;
+  rs.cullMode = d.cullMode;
+  rs.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
+  rs.lineWidth = 1.0f;
+  rs.depthBiasEnable = d.depthBias;
+  rs.depthClampEnable = d.depthClamp;
+  VkPipelineMultisampleStateCreateInfo ms{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
+  ms.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
+  VkPipelineDepthStencilStateCreateInfo ds{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
+  ds.depthTestEnable = d.depthTest;
+  ds.depthWriteEnable = d.depthWrite;
+  ds.depthCompareOp = d.depthCompare;
+  std::vector<VkPipelineColorBlendAttachmentState> blends(d.colorFormats.size());
+  for (auto& b : blends) b.colorWriteMask = 0xF;
+  VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
+  cb.attachmentCount = uint32_t(blends.size());
+  cb.pAttachments = blends.data();
+  std::vector<VkDynamicState> dyn{VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
+  if (d.depthBias) dyn.push_back(VK_DYNAMIC_STATE_DEPTH_BIAS);
+  VkPipelineDynamicStateCreateInfo dy{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
+  dy.dynamicStateCount = uint32_t(dyn.size());
+  dy.pDynamicStates = dyn.data();
+  VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
+  rendering.colorAttachmentCount = uint32_t(d.colorFormats.size());
+  rendering.pColorAttachmentFormats = d.colorFormats.data();
+  rendering.depthAttachmentFormat = d.depthFormat;
+
+  VkGraphicsPipelineCreateInfo ci{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO, &rendering};
+  ci.stageCount = fs ? 2 : 1;
+  ci.pStages = stages;
+  ci.pVertexInputState = &vi;
+  ci.pInputAssemblyState = &ia;
+  ci.pViewportState = &vp;
+  ci.pRasterizationState = &rs;
+  ci.pMultisampleState = &ms;
+  ci.pDepthStencilState = &ds;
+  ci.pColorBlendState = &cb;
+  ci.pDynamicState = &dy;
+  ci.layout = p.layout;
+  VkResult r = vkCreateGraphicsPipelines(ctx.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &p.pipeline);
+  vkDestroyShaderModule(ctx.device(), vs, nullptr);
+  if (fs) vkDestroyShaderModule(ctx.device(), fs, nullptr);
+  BOUNCE_VK(r);
+  ctx.setName(VK_OBJECT_TYPE_PIPELINE, uint64_t(p.pipeline), d.name);
+  return p;
+}
+
+DescriptorWrites& DescriptorWrites::buffer(uint32_t binding, VkDescriptorType type, VkBuffer buffer,
+                                           VkDeviceSize offset, VkDeviceSize range) {
+  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+  w.dstBinding = binding;
+  w.descriptorCount = 1;
+  w.descriptorType = type;
+  writes_.push_back(w);
+  buffers_.push_back({buffer, offset, range});
+  refs_.push_back({0, int(buffers_.size() - 1)});
+  return *this;
+}
+
+DescriptorWrites& DescriptorWrites::image(uint32_t binding, VkDescriptorType type, VkImageView view,
+                                          VkImageLayout layout, VkSampler sampler) {
+  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+  w.dstBinding = binding;
+  w.descriptorCount = 1;
+  w.descriptorType = type;
+  writes_.push_back(w);
+  images_.push_back({sampler, view, layout});
+  refs_.push_back({1, int(images_.size() - 1)});
+  return *this;
+}
+
+void DescriptorWrites::push(const Context& ctx, VkCommandBuffer cmd, const Pipeline& pipeline) {
+  // Pointers are fixed up only now: the vectors no longer grow.
+  for (size_t i = 0; i < writes_.size(); ++i) {
+    if (refs_[i].first) writes_[i].pImageInfo = &images_[refs_[i].second];
+    else writes_[i].pBufferInfo = &buffers_[refs_[i].second];
+  }
+  ctx.fn().cmdPushDescriptorSet(cmd, pipeline.bindPoint, pipeline.layout, 0, uint32_t(writes_.size()),
+                                writes_.data());
+}
+
+}  // namespace bounce::vk

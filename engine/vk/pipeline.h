@@ -1,0 +1,80 @@
+#pragma once
+// Small builders for the pipelines bounce's passes use: shader modules from SPIR-V,
+// push-descriptor set layouts, compute pipelines and dynamic-rendering graphics pipelines.
+// Owned objects are destroyed by Pipeline's destructor.
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace bounce::vk {
+
+class Context;
+
+VkShaderModule createShaderModule(const Context& ctx, std::span<const uint32_t> spirv);
+
+struct Binding {
+  uint32_t binding;
+  VkDescriptorType type;
+  VkShaderStageFlags stages;
+  uint32_t count = 1;
+};
+
+// A pipeline with its layout and one push-descriptor set layout (set 0).
+struct Pipeline {
+  const Context* ctx = nullptr;
+  VkPipeline pipeline = VK_NULL_HANDLE;
+  VkPipelineLayout layout = VK_NULL_HANDLE;
+  VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+  VkPipelineBindPoint bindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+
+  Pipeline() = default;
+  ~Pipeline();
+  Pipeline(Pipeline&& o) noexcept;
+  Pipeline& operator=(Pipeline&& o) noexcept;
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+};
+
+struct GraphicsPipelineDesc {
+  std::span<const uint32_t> vertexSpirv;
+  std::span<const uint32_t> fragmentSpirv;  // empty: depth-only
+  std::vector<Binding> bindings;
+  uint32_t pushConstantBytes = 0;
+  std::vector<VkVertexInputBindingDescription> vertexBindings;
+  std::vector<VkVertexInputAttributeDescription> vertexAttributes;
+  std::vector<VkFormat> colorFormats;
+  VkFormat depthFormat = VK_FORMAT_UNDEFINED;
+  VkCullModeFlags cullMode = VK_CULL_MODE_BACK_BIT;
+  bool depthTest = true;
+  bool depthWrite = true;
+  VkCompareOp depthCompare = VK_COMPARE_OP_GREATER_OR_EQUAL;  // reverse Z
+  bool depthBias = false;
+  bool depthClamp = false;
+  const char* name = nullptr;
+};
+
+Pipeline createGraphicsPipeline(const Context& ctx, const GraphicsPipelineDesc& desc);
+
+Pipeline createComputePipeline(const Context& ctx, std::span<const uint32_t> spirv,
+                               const std::vector<Binding>& bindings, uint32_t pushConstantBytes,
+                               const char* name = nullptr);
+
+// Push-descriptor writes collected for one vkCmdPushDescriptorSetKHR call.
+class DescriptorWrites {
+ public:
+  DescriptorWrites& buffer(uint32_t binding, VkDescriptorType type, VkBuffer buffer,
+                           VkDeviceSize offset = 0, VkDeviceSize range = VK_WHOLE_SIZE);
+  DescriptorWrites& image(uint32_t binding, VkDescriptorType type, VkImageView view,
+                          VkImageLayout layout, VkSampler sampler = VK_NULL_HANDLE);
+  void push(const Context& ctx, VkCommandBuffer cmd, const Pipeline& pipeline);
+
+ private:
+  std::vector<VkWriteDescriptorSet> writes_;
+  std::vector<VkDescriptorBufferInfo> buffers_;
+  std::vector<VkDescriptorImageInfo> images_;
+  std::vector<std::pair<int, int>> refs_;  // (is image, index) per write
+};
+
+}  // namespace bounce::vk
