@@ -26,6 +26,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "framegraph/access.h"
@@ -210,7 +211,8 @@ struct CompiledGraph {
   std::vector<CompiledResource> resources;
   std::vector<Physical> physicals;
   std::vector<Barrier> finalBarriers;  // imports with a final access
-  std::vector<uint32_t> writtenHistory;  // HistoryStore entries whose current was written
+  uint64_t historyStore = 0;             // HistoryStore::id of the graph's store, 0: none
+  std::vector<uint32_t> writtenHistory;  // its entries whose current was written
 
   std::vector<std::string> passNames() const;
   const CompiledPass* findPass(std::string_view name) const;
@@ -311,6 +313,9 @@ class Graph {
   uint32_t beginPass(std::string name);
   void setExecute(uint32_t pass, std::function<void(PassContext&)> fn);
   uint32_t addResource(Resource r);
+  std::pair<uint32_t, uint32_t> addHistory(HistoryStore& store, std::string_view name,
+                                           bool isImage, const BufferDesc& bd,
+                                           const ImageDesc& id);
   uint32_t use(uint32_t pass, uint32_t id, uint32_t version, uint32_t graphId, Access a,
                bool write, bool image);
   std::string describe(uint32_t resource) const;

@@ -1,0 +1,101 @@
+#include "framegraph/access.h"
+
+#include <cassert>
+
+namespace bounce::fg {
+namespace {
+
+constexpr VkPipelineStageFlags2 kAllShaders = VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
+                                              VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT |
+                                              VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+constexpr VkPipelineStageFlags2 kDepthTests = VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT |
+                                              VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+
+// Indexed by Access. Columns: name, stage, access, layout, buffer usage, image usage,
+// write, readsPrevious, finalOnly.
+const AccessInfo kTable[] = {
+    {"None", VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT,
+     VK_IMAGE_LAYOUT_UNDEFINED, 0, 0, false, false, true},
+    {"IndirectArgs", VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT,
+     VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+     VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, 0, false, false, false},
+    {"IndexBuffer", VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT,
+     VK_IMAGE_LAYOUT_UNDEFINED, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, 0, false, false, false},
+    {"VertexBuffer", VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT,
+     VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+     VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, 0, false, false, false},
+    {"UniformBuffer", kAllShaders, VK_ACCESS_2_UNIFORM_READ_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+     VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, 0, false, false, false},
+    {"StorageReadCompute", VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+     VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_IMAGE_LAYOUT_GENERAL,
+     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, VK_IMAGE_USAGE_STORAGE_BIT, false, false, false},
+    {"StorageReadVertex", VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT,
+     VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_IMAGE_LAYOUT_GENERAL,
+     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, VK_IMAGE_USAGE_STORAGE_BIT, false, false, false},
+    {"StorageReadFragment", VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+     VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_IMAGE_LAYOUT_GENERAL,
+     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, VK_IMAGE_USAGE_STORAGE_BIT, false, false, false},
+    {"SampledCompute", VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+     VK_ACCESS_2_SHADER_SAMPLED_READ_BIT, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, 0,
+     VK_IMAGE_USAGE_SAMPLED_BIT, false, false, false},
+    {"SampledFragment", VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+     VK_ACCESS_2_SHADER_SAMPLED_READ_BIT, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, 0,
+     VK_IMAGE_USAGE_SAMPLED_BIT, false, false, false},
+    {"DepthRead", kDepthTests, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
+     VK_IMAGE_LAYOUT_DEPTH_STENCIL_READ_ONLY_OPTIMAL, 0,
+     VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, false, false, false},
+    {"TransferSrc", VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_READ_BIT,
+     VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+     VK_IMAGE_USAGE_TRANSFER_SRC_BIT, false, false, false},
+    {"ColorAttachment", VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+     VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+     VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, 0, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT, true,
+     true, false},
+    {"DepthAttachment", kDepthTests,
+     VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+         VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+     VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL, 0,
+     VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, true, true, false},
+    {"StorageWriteCompute", VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+     VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_IMAGE_LAYOUT_GENERAL,
+     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, VK_IMAGE_USAGE_STORAGE_BIT, true, false, false},
+    {"StorageReadWriteCompute", VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+     VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+     VK_IMAGE_LAYOUT_GENERAL, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, VK_IMAGE_USAGE_STORAGE_BIT,
+     true, true, false},
+    {"TransferDst", VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+     VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+     VK_IMAGE_USAGE_TRANSFER_DST_BIT, true, false, false},
+    // Presentation needs no stage or access: the present semaphore orders it.
+    {"Present", VK_PIPELINE_STAGE_2_NONE, 0, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, 0, 0, false,
+     false, true},
+    {"HostRead", VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT,
+     VK_IMAGE_LAYOUT_GENERAL, 0, 0, false, false, true},
+};
+static_assert(sizeof(kTable) / sizeof(kTable[0]) == size_t(Access::Count));
+
+}  // namespace
+
+const AccessInfo& accessInfo(Access a) {
+  assert(a < Access::Count);
+  return kTable[size_t(a)];
+}
+
+VkImageAspectFlags aspectOfFormat(VkFormat format) {
+  switch (format) {
+    case VK_FORMAT_D16_UNORM:
+    case VK_FORMAT_X8_D24_UNORM_PACK32:
+    case VK_FORMAT_D32_SFLOAT:
+      return VK_IMAGE_ASPECT_DEPTH_BIT;
+    case VK_FORMAT_D16_UNORM_S8_UINT:
+    case VK_FORMAT_D24_UNORM_S8_UINT:
+    case VK_FORMAT_D32_SFLOAT_S8_UINT:
+      return VK_IMAGE_ASPECT_DEPTH_BIT | VK_IMAGE_ASPECT_STENCIL_BIT;
+    case VK_FORMAT_S8_UINT:
+      return VK_IMAGE_ASPECT_STENCIL_BIT;
+    default:
+      return VK_IMAGE_ASPECT_COLOR_BIT;
+  }
+}
+
+}  // namespace bounce::fg
