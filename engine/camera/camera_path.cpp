@@ -20,6 +20,12 @@ std::vector<double> keyTimes(const std::vector<Key>& keys) {
   return times;
 }
 
+// Segment parameter after the time warp of that segment (none for a single key).
+SegmentParam warped(SegmentParam at, const std::vector<glm::dvec2>& slopes) {
+  if (slopes.empty()) return at;
+  return {at.segment, warp(slopes[at.segment], at.u)};
+}
+
 }  // namespace
 
 CameraPath::CameraPath(std::vector<CameraKeyframe> keyframes,
@@ -33,6 +39,10 @@ CameraPath::CameraPath(std::vector<CameraKeyframe> keyframes,
   }
   alignHemispheres(rotations_);
   controls_ = squadControls(rotations_);
+  positionWarp_ = timeWarpSlopes(times_, centripetalKnots(positions_));
+  std::vector<double> keyIndex(times_.size());
+  for (size_t i = 0; i < keyIndex.size(); ++i) keyIndex[i] = double(i);  // squad's knots
+  rotationWarp_ = timeWarpSlopes(times_, keyIndex);
 
   for (auto& [index, keys] : lights) {
     assert(!keys.empty());
@@ -45,6 +55,7 @@ CameraPath::CameraPath(std::vector<CameraKeyframe> keyframes,
       assert(k.pose.intensity.has_value() == keys[0].pose.intensity.has_value());
       track.positions.push_back(glm::dvec3(k.pose.position.value_or(glm::vec3(0.0f))));
     }
+    track.positionWarp = timeWarpSlopes(track.times, centripetalKnots(track.positions));
     track.keys = std::move(keys);
     lights_.emplace(index, std::move(track));
   }
@@ -53,8 +64,9 @@ CameraPath::CameraPath(std::vector<CameraKeyframe> keyframes,
 CameraPose CameraPath::evaluate(double t) const {
   const SegmentParam at = locate(times_, t);
   CameraPose pose;
-  pose.position = glm::vec3(catmullRom(positions_, at));
-  pose.orientation = glm::quat(glm::normalize(squad(rotations_, controls_, at)));
+  pose.position = glm::vec3(catmullRom(positions_, warped(at, positionWarp_)));
+  pose.orientation =
+      glm::quat(glm::normalize(squad(rotations_, controls_, warped(at, rotationWarp_))));
   const CameraPose& a = keyframes_[at.segment].pose;
   const CameraPose& b = keyframes_[std::min(at.segment + 1, keyframes_.size() - 1)].pose;
   pose.yfov = float((1.0 - at.u) * a.yfov + at.u * b.yfov);
@@ -80,7 +92,8 @@ std::optional<LightPose> CameraPath::evaluateLight(uint32_t lightIndex, double t
   const LightPose& b = track.keys[std::min(at.segment + 1, track.keys.size() - 1)].pose;
 
   LightPose pose;
-  if (a.position) pose.position = glm::vec3(catmullRom(track.positions, at));
+  if (a.position)
+    pose.position = glm::vec3(catmullRom(track.positions, warped(at, track.positionWarp)));
   if (a.direction)
     pose.direction = glm::vec3(slerpDirection(glm::dvec3(*a.direction), glm::dvec3(*b.direction), at.u));
   if (a.intensity) pose.intensity = float((1.0 - at.u) * *a.intensity + at.u * *b.intensity);

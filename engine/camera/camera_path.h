@@ -1,7 +1,7 @@
 #pragma once
 // A timed camera path (and optional light tracks) for scripted walkthroughs and benchmarks.
 // Position follows a centripetal Catmull-Rom spline through the keyframes, orientation a
-// squad quaternion spline, field of view is linear; see spline.h. Times outside the keyframe
+// squad quaternion spline, both C1 in time (see spline.h); field of view is linear. Times outside the keyframe
 // range clamp to the first/last keyframe. Files: camera_path_file.h, and the format in
 // content/camera-paths/README.md.
 #include <cstdint>
@@ -59,6 +59,7 @@ class CameraPath {
     std::vector<LightKeyframe> keys;
     std::vector<double> times;
     std::vector<glm::dvec3> positions;
+    std::vector<glm::dvec2> positionWarp;
   };
 
   std::vector<CameraKeyframe> keyframes_;
@@ -66,6 +67,7 @@ class CameraPath {
   std::vector<glm::dvec3> positions_;
   std::vector<glm::dquat> rotations_;  // hemisphere-aligned keys
   std::vector<glm::dquat> controls_;   // squad inner controls
+  std::vector<glm::dvec2> positionWarp_, rotationWarp_;  // per segment, see spline.h
   std::map<uint32_t, LightTrack> lights_;
 };
 

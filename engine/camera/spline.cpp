@@ -15,6 +15,40 @@ SegmentParam locate(std::span<const double> times, double t) {
   return {i, (t - times[i]) / (times[i + 1] - times[i])};
 }
 
+std::vector<glm::dvec2> timeWarpSlopes(std::span<const double> times,
+                                       std::span<const double> knots) {
+  assert(times.size() == knots.size());
+  const size_t segments = times.empty() ? 0 : times.size() - 1;
+  std::vector<double> secant(segments);
+  for (size_t i = 0; i < segments; ++i)
+    secant[i] = (knots[i + 1] - knots[i]) / (times[i + 1] - times[i]);
+  // Slope at each key: the harmonic mean of the secants either side (0 if either is 0, so
+  // the motion comes to rest where the camera holds still); the ends use their one secant.
+  auto slopeAtKey = [&](size_t k) {
+    if (k == 0) return secant.front();
+    if (k == segments) return secant.back();
+    const double a = secant[k - 1], b = secant[k];
+    return a > 0.0 && b > 0.0 ? 2.0 * a * b / (a + b) : 0.0;
+  };
+  std::vector<glm::dvec2> slopes(segments, glm::dvec2(1.0));
+  for (size_t i = 0; i < segments; ++i)
+    if (secant[i] > 0.0) slopes[i] = glm::dvec2(slopeAtKey(i), slopeAtKey(i + 1)) / secant[i];
+  return slopes;
+}
+
+double warp(glm::dvec2 slopes, double tau) {
+  const double t2 = tau * tau, t3 = t2 * tau;
+  // Cubic Hermite from 0 to 1 with end slopes slopes.x, slopes.y.
+  return (t3 - 2 * t2 + tau) * slopes.x + (-2 * t3 + 3 * t2) + (t3 - t2) * slopes.y;
+}
+
+std::vector<double> centripetalKnots(std::span<const glm::dvec3> points) {
+  std::vector<double> knots(points.size(), 0.0);
+  for (size_t i = 1; i < points.size(); ++i)
+    knots[i] = knots[i - 1] + std::sqrt(glm::length(points[i] - points[i - 1]));
+  return knots;
+}
+
 glm::dvec3 catmullRom(std::span<const glm::dvec3> points, SegmentParam at) {
   const size_t n = points.size();
   assert(n > 0 && (n == 1 || at.segment + 1 < n));
