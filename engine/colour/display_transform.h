@@ -19,10 +19,12 @@
 //       layout(set = options.set, binding = options.binding, std140)
 //           uniform BounceDisplayParams { float exposureScale; } bounceDisplayParams;
 //       vec4 bounceDisplay(vec4 linearRGBA)  // uses bounceDisplayParams.exposureScale
-//     Defaults: set 1, binding 0 (a set of its own, so the pass keeps set 0). Bind a
+//     Defaults: set 0, binding 8. bounce pipelines have a single push-descriptor set, set 0
+//     (engine/vk/pipeline.h); binding 8 keeps clear of a pass's own bindings 0..7. Push a
 //     VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER holding DisplayParams (16 bytes) there, visible to
-//     the stage that calls bounceDisplay. Passes that prefer push constants turn the block
-//     off and call the two-argument form.
+//     the stage that calls bounceDisplay. A pass that already has the exposure elsewhere
+//     (push constants, its frame uniforms) sets paramsBlock = false and calls the
+//     two-argument form.
 //   * No LUT textures and no other uniforms: every view of the config is analytic. The
 //     constructor throws bounce::Error if OCIO ever asks for either, so a config change
 //     cannot silently produce a shader that misses resources.
@@ -45,8 +47,8 @@ static_assert(sizeof(DisplayParams) == 16);
 DisplayParams displayParams(float exposureEV);
 
 struct GlslOptions {
-  uint32_t set = 1;
-  uint32_t binding = 0;
+  uint32_t set = 0;
+  uint32_t binding = 8;
   bool paramsBlock = true;  // declare BounceDisplayParams and bounceDisplay(vec4)
 };
 

@@ -31,7 +31,7 @@ TEST(ColourGlsl, EveryViewCompilesForVulkan) {
   for (const std::string& view : colour::displayViews()) {
     colour::DisplayTransform t(view);
     std::string glsl = t.glslFunction();
-    EXPECT_NE(glsl.find("layout(set = 1, binding = 0, std140) uniform BounceDisplayParams"),
+    EXPECT_NE(glsl.find("layout(set = 0, binding = 8, std140) uniform BounceDisplayParams"),
               std::string::npos);
     std::vector<uint32_t> spirv =
         vk::compileGlsl(fragmentShader(glsl, true), VK_SHADER_STAGE_FRAGMENT_BIT, "display_" + view);
