@@ -63,6 +63,13 @@ struct Reader {
   }
 };
 
+// A time as people write it in messages: 2.5, not 2.500000.
+std::string number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 std::string describeFields(const LightPose& p) {
   std::string s;
   for (auto [set, name] : {std::pair{p.position.has_value(), "position"},
@@ -79,8 +86,8 @@ CameraKeyframe readKeyframe(const Reader& r, const Json& k, const CameraKeyframe
   CameraKeyframe key;
   key.time = r.time(k);
   if (previous && !(key.time > previous->time))
-    r.fail("time " + std::to_string(key.time) + " is not after the previous keyframe's " +
-           std::to_string(previous->time) + " (keyframes must be sorted by increasing 't')");
+    r.fail("time " + number(key.time) + " is not after the previous keyframe's " +
+           number(previous->time) + " (keyframes must be sorted by increasing 't')");
 
   if (!k.contains("position")) r.fail("missing 'position'");
   key.pose.position = r.vec3(k["position"], "position");
@@ -145,9 +152,9 @@ void readLightKeyframes(Reader r, const Json& lights,
                "'s first keyframe (light keyframe " + std::to_string(firstIndex[light]) +
                ") sets " + describeFields(first) + "; all keyframes of a light set the same fields");
       if (!(key.time > track.back().time))
-        r.fail("time " + std::to_string(key.time) + " is not after light " +
+        r.fail("time " + number(key.time) + " is not after light " +
                std::to_string(light) + "'s previous keyframe at " +
-               std::to_string(track.back().time) + " (sort each light's keyframes by 't')");
+               number(track.back().time) + " (sort each light's keyframes by 't')");
     } else {
       firstIndex[light] = i;
     }
