@@ -53,7 +53,7 @@ const vk::Pipeline& DisplayPass::pipelineFor(VkFormat format) {
 }
 
 fg::ImageHandle DisplayPass::addToGraph(fg::Graph& graph, fg::ImageHandle hdr, fg::ImageHandle target,
-                                        VkFormat targetFormat, float exposureEV) {
+                                        VkFormat targetFormat, VkExtent2D extent, float exposureEV) {
   const vk::Pipeline& pipeline = pipelineFor(targetFormat);
   struct Data {
     fg::ImageHandle hdr, target;
@@ -63,6 +63,7 @@ fg::ImageHandle DisplayPass::addToGraph(fg::Graph& graph, fg::ImageHandle hdr, f
       "display",
       [&](fg::PassBuilder& b, Data& d) {
         d.hdr = b.read(hdr, fg::Access::SampledFragment);
+        if (!target.valid()) target = b.create("display", fg::ImageDesc{targetFormat, extent});
         d.target = b.write(target, fg::Access::ColorAttachment);
       },
       [this, &pipeline, scale](const Data& d, fg::PassContext& pc) {

@@ -16,10 +16,10 @@ class DisplayPass {
   DisplayPass(const vk::Context& ctx, const std::string& view = "Standard");
   ~DisplayPass();
 
-  // Writes `target` (a UNORM colour image; OCIO already applied the sRGB curve) and returns
-  // its new version.
+  // Writes `target` (a UNORM colour image; OCIO already applied the sRGB curve), or a new
+  // transient "display" image of `extent` when target is invalid; returns the written version.
   fg::ImageHandle addToGraph(fg::Graph& graph, fg::ImageHandle hdr, fg::ImageHandle target,
-                             VkFormat targetFormat, float exposureEV);
+                             VkFormat targetFormat, VkExtent2D extent, float exposureEV);
 
   const colour::DisplayTransform& transform() const { return transform_; }
 

@@ -132,28 +132,29 @@ void ShadowMaps::ensureImages(const LightSetup& lights) {
       views.push_back(v);
     }
   };
+  // The shaders sample samplerCubeArrayShadow and sampler2DArrayShadow: array views always.
+  auto replaceWholeView = [&](vk::Image& img, VkImageViewType type, uint32_t layers) {
+    vkDestroyImageView(ctx_.device(), img.view, nullptr);
+    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    vi.image = img.image;
+    vi.viewType = type;
+    vi.format = kDepth;
+    vi.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, layers};
+    BOUNCE_VK(vkCreateImageView(ctx_.device(), &vi, nullptr, &img.view));
+  };
   const VkImageUsageFlags usage = VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
   if (cubeLayers != cubeLayers_ || cubeSize != cubeSize_) {
     cubes_ = vk::Image(ctx_, kDepth, {cubeSize, cubeSize}, usage, 1, cubeLayers, true,
                        "shadow cubes");
+    replaceWholeView(cubes_, VK_IMAGE_VIEW_TYPE_CUBE_ARRAY, cubeLayers);
     layerViews(cubes_, cubeLayers, cubeLayerViews_);
     cubeLayers_ = cubeLayers;
     cubeSize_ = cubeSize;
     everRendered_ = false;
   }
   if (mapLayers != mapLayers_ || mapSize != mapSize_) {
-    // A 2D array view even for one layer (the shader samples sampler2DArrayShadow).
-    maps_ = vk::Image(ctx_, kDepth, {mapSize, mapSize}, usage, 1, mapLayers, false,
-                      "shadow maps");
-    if (mapLayers == 1) {
-      vkDestroyImageView(ctx_.device(), maps_.view, nullptr);
-      VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-      vi.image = maps_.image;
-      vi.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
-      vi.format = kDepth;
-      vi.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, 1};
-      BOUNCE_VK(vkCreateImageView(ctx_.device(), &vi, nullptr, &maps_.view));
-    }
+    maps_ = vk::Image(ctx_, kDepth, {mapSize, mapSize}, usage, 1, mapLayers, false, "shadow maps");
+    replaceWholeView(maps_, VK_IMAGE_VIEW_TYPE_2D_ARRAY, mapLayers);
     layerViews(maps_, mapLayers, mapLayerViews_);
     mapLayers_ = mapLayers;
     mapSize_ = mapSize;

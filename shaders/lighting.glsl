@@ -22,8 +22,11 @@ float quadIrradiance(vec3 x, vec3 n, vec3 c, vec3 u, vec3 v, vec3 lightNormal) {
     float len = length(axb);
     if (len > 1e-12) sum += acos(cosTheta) * dot(n, axb / len);
   }
-  // The sign only encodes the winding as seen from x.
-  return 0.5 * abs(sum);
+  // The sum is positive when the corners' winding normal points away from x, i.e. when
+  // cross(u, v) opposes the emitting normal (the receiver is in front of the emitter); a quad
+  // wholly below x's horizon then comes out negative and is clamped to 0.
+  float winding = dot(cross(u, v), lightNormal) < 0.0 ? 1.0 : -1.0;
+  return max(0.0, 0.5 * sum * winding);
 }
 
 // glTF KHR_lights_punctual recommended range falloff.

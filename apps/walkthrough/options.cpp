@@ -1,0 +1,93 @@
+#include "apps/walkthrough/options.h"
+
+#include <charconv>
+#include <cmath>
+
+#include "engine/error.h"
+
+namespace bounce::walkthrough {
+namespace {
+
+template <class T>
+T number(const std::string& flag, const std::string& text, T lo, T hi) {
+  T value{};
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end || !(value >= lo && value <= hi))
+    throw Error(flag + " " + text + ": expected a number in " + std::to_string(lo) + ".." + std::to_string(hi));
+  return value;
+}
+
+}  // namespace
+
+const char* usage() {
+  return R"(walkthrough - render a scene with bounce's frame graph
+
+usage: walkthrough [options]
+  --scene PATH         glTF 2.0 scene (.gltf/.glb); default: the built-in Cornell Box
+  --headless           render offscreen (no window); writes images to --out
+  --size WxH           image size, up to 16384x16384 (default 1280x720; square scenes 768x768)
+  --frames N           frames to render (default 8 headless, unlimited in a window)
+  --camera-path FILE   camera keyframes (content/camera-paths/README.md), spread over the frames
+  --out DIR            output folder for walkthrough.png and walkthrough.exr|pfm (default: out)
+  --hdr-format F       exr (default) or pfm
+  --profile FILE       Chrome trace-event JSON of every pass's GPU time per frame
+                       (open in Perfetto or chrome://tracing); a per-pass table prints at exit
+  --dump-graph FILE    Graphviz DOT of the last frame's compiled frame graph
+  --exposure EV        exposure in stops (default 0)
+  --view NAME          OpenColorIO view: Standard, ACES or Raw (default Standard)
+  --no-indirect        start with indirect light off (key I toggles it in a window)
+  --shadow-size C,M    shadow cube face and 2D map sizes (default 1024,2048)
+  --device N           Vulkan device index (see --list-devices); default: prefer a discrete GPU
+  --list-devices       list Vulkan devices and exit
+  --validation         enable the Vulkan validation layer (messages go to stderr)
+  --help               this text
+
+window keys: W A S D move, Q E down/up, Shift faster, right mouse button + drag to look,
+             I toggle indirect light, + / - exposure, Esc quit
+)";
+}
+
+Options parseOptions(const std::vector<std::string>& args) {
+  Options o;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw Error(a + ": missing value");
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") o.help = true;
+    else if (a == "--scene") o.scene = value();
+    else if (a == "--headless") o.headless = true;
+    else if (a == "--size") {
+      const std::string& v = value();
+      const size_t x = v.find('x');
+      if (x == std::string::npos) throw Error("--size " + v + ": expected WxH, e.g. 1920x1080");
+      o.width = number<uint32_t>("--size", v.substr(0, x), 1, 16384);
+      o.height = number<uint32_t>("--size", v.substr(x + 1), 1, 16384);
+    } else if (a == "--frames") o.frames = number<uint64_t>(a, value(), 1, 100000000);
+    else if (a == "--camera-path") o.cameraPath = value();
+    else if (a == "--out") o.outDir = value();
+    else if (a == "--hdr-format") {
+      o.hdrFormat = value();
+      if (o.hdrFormat != "exr" && o.hdrFormat != "pfm") throw Error("--hdr-format " + o.hdrFormat + ": use exr or pfm");
+    } else if (a == "--profile") o.profile = value();
+    else if (a == "--dump-graph") o.graphDot = value();
+    else if (a == "--exposure") o.exposure = number<float>(a, value(), -40.0f, 40.0f);
+    else if (a == "--view") o.view = value();
+    else if (a == "--no-indirect") o.indirect = false;
+    else if (a == "--shadow-size") {
+      const std::string& v = value();
+      const size_t c = v.find(',');
+      if (c == std::string::npos) throw Error("--shadow-size " + v + ": expected CUBE,MAP, e.g. 1024,2048");
+      o.shadowCubeSize = number<uint32_t>(a, v.substr(0, c), 16, 8192);
+      o.shadowMapSize = number<uint32_t>(a, v.substr(c + 1), 16, 16384);
+    } else if (a == "--device") o.device = number<int>(a, value(), 0, 64);
+    else if (a == "--list-devices") o.listDevices = true;
+    else if (a == "--validation") o.validation = true;
+    else throw Error("unknown option " + a + " (see --help)");
+  }
+  return o;
+}
+
+}  // namespace bounce::walkthrough

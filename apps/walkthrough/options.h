@@ -1,0 +1,34 @@
+#pragma once
+// Command line of the walkthrough app.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace bounce::walkthrough {
+
+struct Options {
+  std::filesystem::path scene;       // empty: the built-in Cornell Box
+  bool headless = false;
+  std::optional<uint32_t> width, height;  // default: 1280x720, or square for a square camera
+  std::optional<uint64_t> frames;    // default: 8 headless, unlimited in a window
+  std::filesystem::path cameraPath;
+  std::filesystem::path outDir = "out";
+  std::string hdrFormat = "exr";     // exr | pfm
+  std::filesystem::path profile;     // Chrome trace JSON
+  std::filesystem::path graphDot;    // Graphviz of the last frame's compiled graph
+  int device = -1;
+  bool listDevices = false;
+  bool validation = false;
+  float exposure = 0.0f;
+  std::string view = "Standard";
+  bool indirect = true;
+  uint32_t shadowCubeSize = 1024, shadowMapSize = 2048;
+  bool help = false;
+};
+
+// Throws bounce::Error naming the argument on anything unknown, missing or absurd.
+Options parseOptions(const std::vector<std::string>& args);
+const char* usage();
+
+}  // namespace bounce::walkthrough

@@ -1,0 +1,100 @@
+#pragma once
+// The standard bounce frame, built from the passes as a host engine would build it:
+//   [shadow maps, when lights changed] -> forward -> display -> [readback | present]
+// The graph is rebuilt every frame; passes a frame does not need are not declared (shadow
+// maps for unchanged lights) or culled by the graph (a pass with no consumer).
+// One frame in flight: each frame waits for the previous one's fence, which keeps uniform
+// uploads and timestamp reads simple. A host engine with its own frame graph uses the
+// passes directly (see README, "Integrating").
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "engine/camera/camera_pose.h"
+#include "engine/image/image.h"
+#include "engine/render/gpu_scene.h"
+#include "framegraph/pool.h"
+#include "framegraph/timer.h"
+#include "passes/display.h"
+#include "passes/forward.h"
+#include "passes/shadow_maps.h"
+
+namespace bounce::vk {
+class Swapchain;
+}
+
+namespace bounce::passes {
+
+struct RendererSettings {
+  ShadowSettings shadows;
+  std::string view = "Standard";  // OpenColorIO view
+};
+
+struct FrameParams {
+  camera::CameraPose camera;
+  std::vector<scene::Light> lights;  // this frame's lights (may move)
+  bool indirect = true;              // add the GI passes' indirect light
+  float exposureEV = 0.0f;
+};
+
+struct FrameImages {
+  image::ImageRGBA8 display;  // what the screen shows (display-encoded)
+  image::ImageRGBA32F hdr;    // scene-linear radiance (filled when requested)
+};
+
+class Renderer {
+ public:
+  Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings = {});
+  ~Renderer();
+
+  // Offscreen frame of `extent`; reads the display image back (and the HDR image if asked).
+  FrameImages renderOffscreen(const FrameParams& params, VkExtent2D extent, bool readHdr);
+  // Renders into the swapchain and presents; false if the swapchain must be recreated.
+  bool renderToSwapchain(const FrameParams& params, vk::Swapchain& swapchain);
+
+  // Of the last frame (after its fence).
+  const std::vector<fg::PassTiming>& timings() const { return timings_; }
+  const fg::CompiledGraph& plan() const { return plan_; }
+  const std::string& graphviz() const { return graphviz_; }
+  bool timestampsSupported() const { return timer_.supported(); }
+  const render::GpuScene& gpuScene() const { return gpuScene_; }
+
+ private:
+  struct Built {
+    fg::ImageHandle hdr, target;
+  };
+  Built buildFrame(fg::Graph& graph, const FrameParams& params, VkExtent2D extent, fg::ImageHandle target,
+                   VkFormat targetFormat);
+  void submit(fg::Graph& graph, VkSemaphore wait, VkSemaphore signal);
+
+  const vk::Context& ctx_;
+  render::GpuScene gpuScene_;
+  ShadowSettings shadowSettings_;
+  ShadowMaps shadows_;
+  ForwardPass forward_;
+  DisplayPass display_;
+  fg::ResourcePool pool_;
+  fg::GpuTimer timer_;
+  fg::DebugLabels labels_;
+  vk::Buffer indirect_;  // per-vertex indirect irradiance; zero until a GI method writes it
+  std::unique_ptr<vk::Buffer> readbackLdr_, readbackHdr_;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  VkSemaphore acquired_ = VK_NULL_HANDLE;
+  std::optional<std::vector<scene::Light>> lastLights_;
+  bool indirectWritten_ = false;
+  fg::CompiledGraph plan_;
+  std::string graphviz_;
+  std::vector<fg::PassTiming> timings_;
+};
+
+// The camera a scene starts with: its first glTF camera, else a view along the longest
+// horizontal axis of its bounds from inside them.
+camera::CameraPose initialCamera(const scene::Scene& scene);
+// The scene's lights, or - for a scene without any light or emitter - one directional
+// "sun" from above at 60 degrees, so that it renders at all (said on stderr).
+std::vector<scene::Light> initialLights(const scene::Scene& scene);
+// The near plane for a scene (a millionth of its size is ample with reverse-Z).
+float nearPlane(const scene::Scene& scene);
+
+}  // namespace bounce::passes
