@@ -15,20 +15,11 @@ struct BoundResource {
   const std::vector<VkImageView>* layerViews = nullptr;
 };
 
-DebugLabels DebugLabels::load(VkInstance instance) {
-  DebugLabels l;
-  l.begin = reinterpret_cast<PFN_vkCmdBeginDebugUtilsLabelEXT>(
-      vkGetInstanceProcAddr(instance, "vkCmdBeginDebugUtilsLabelEXT"));
-  l.end = reinterpret_cast<PFN_vkCmdEndDebugUtilsLabelEXT>(
-      vkGetInstanceProcAddr(instance, "vkCmdEndDebugUtilsLabelEXT"));
-  if (!l.begin || !l.end) l = {};
-  return l;
-}
-
 namespace {
 
 void recordBarriers(VkCommandBuffer cmd, const std::vector<Barrier>& barriers,
-                    const CompiledGraph& plan, const std::vector<BoundResource>& bound) {
+                    const CompiledGraph& plan, const std::vector<BoundResource>& bound,
+                    PFN_vkCmdPipelineBarrier2 pipelineBarrier2) {
   if (barriers.empty()) return;
   std::vector<VkBufferMemoryBarrier2> buffers;
   std::vector<VkImageMemoryBarrier2> images;
@@ -66,13 +57,15 @@ void recordBarriers(VkCommandBuffer cmd, const std::vector<Barrier>& barriers,
   dep.pBufferMemoryBarriers = buffers.data();
   dep.imageMemoryBarrierCount = uint32_t(images.size());
   dep.pImageMemoryBarriers = images.data();
-  vkCmdPipelineBarrier2(cmd, &dep);
+  pipelineBarrier2(cmd, &dep);
 }
 
 }  // namespace
 
 void Graph::execute(const CompiledGraph& plan, VkCommandBuffer cmd, ResourcePool& pool,
-                    GpuTimer* timer, const DebugLabels* labels) {
+                    GpuTimer* timer, const DebugLabels* labels,
+                    PFN_vkCmdPipelineBarrier2 pipelineBarrier2) {
+  if (!pipelineBarrier2) pipelineBarrier2 = vkCmdPipelineBarrier2;
   if (plan.graph != id_) throw GraphError("frame graph: execute() got a plan of another graph");
   pool.beginFrame();
 
@@ -110,7 +103,7 @@ void Graph::execute(const CompiledGraph& plan, VkCommandBuffer cmd, ResourcePool
       labels->begin(cmd, &label);
     }
     if (timer) timer->begin(cmd, cp.name);
-    recordBarriers(cmd, cp.barriers, plan, bound);
+    recordBarriers(cmd, cp.barriers, plan, bound, pipelineBarrier2);
     PassContext ctx;
     ctx.cmd = cmd;
     ctx.frame = pool.frame();
@@ -121,7 +114,7 @@ void Graph::execute(const CompiledGraph& plan, VkCommandBuffer cmd, ResourcePool
     if (timer) timer->end(cmd);
     if (labels && labels->end) labels->end(cmd);
   }
-  recordBarriers(cmd, plan.finalBarriers, plan, bound);
+  recordBarriers(cmd, plan.finalBarriers, plan, bound, pipelineBarrier2);
   for (HistoryStore* store : stores_) store->endFrame(plan);
 }
 

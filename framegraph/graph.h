@@ -219,11 +219,11 @@ struct CompiledGraph {
   uint32_t findResource(std::string_view name) const;  // kNone if absent
 };
 
-// Debug-utils labels; null pointers (extension off) record no labels.
+// Debug-utils label entry points (vkGetDeviceProcAddr with VK_EXT_debug_utils enabled);
+// null pointers record no labels.
 struct DebugLabels {
   PFN_vkCmdBeginDebugUtilsLabelEXT begin = nullptr;
   PFN_vkCmdEndDebugUtilsLabelEXT end = nullptr;
-  static DebugLabels load(VkInstance instance);
 };
 
 class Graph {
@@ -266,10 +266,12 @@ class Graph {
   CompiledGraph compile() const;
 
   // Records the plan's passes into cmd. Creates/reuses physical resources in the pool,
-  // swaps the history store(s) this graph used. The timer's results are read after the
-  // frame's fence (GpuTimer::results).
+  // swaps the history store this graph used. The timer's results are read after the
+  // frame's fence (GpuTimer::results). pipelineBarrier2: vkCmdPipelineBarrier2KHR on a
+  // Vulkan 1.2 device; null uses the Vulkan 1.3 core entry point.
   void execute(const CompiledGraph& plan, VkCommandBuffer cmd, ResourcePool& pool,
-               GpuTimer* timer = nullptr, const DebugLabels* labels = nullptr);
+               GpuTimer* timer = nullptr, const DebugLabels* labels = nullptr,
+               PFN_vkCmdPipelineBarrier2 pipelineBarrier2 = nullptr);
 
   // Graphviz DOT: passes (culled ones dashed grey), resource versions, read/write edges.
   std::string graphviz(const CompiledGraph& plan) const;

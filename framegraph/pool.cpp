@@ -11,12 +11,6 @@ void check(VkResult r, const char* what) {
                      std::to_string(int(r)) + ")");
 }
 
-bool sameKey(bool isImage, const BufferDesc& b, const ImageDesc& i, uint32_t usage,
-             uint64_t store, uint32_t entry, uint32_t slot, const auto& k) {
-  return k.isImage == isImage && k.buffer == b && k.image == i && k.usage == usage &&
-         k.store == store && k.entry == entry && k.slot == slot;
-}
-
 }  // namespace
 
 ResourcePool::ResourcePool(VkDevice device, VkPhysicalDevice physicalDevice,
@@ -45,10 +39,7 @@ void ResourcePool::beginFrame() {
 
 ResourcePool::Item& ResourcePool::find(const Key& key, bool history) {
   for (Item* item : items_) {
-    const Key& k = item->key;
-    if (!sameKey(key.isImage, key.buffer, key.image, key.usage, key.store, key.entry, key.slot,
-                 k))
-      continue;
+    if (!(item->key == key)) continue;
     if (!history && item->lastFrame == frame_) continue;  // already handed out this frame
     item->lastFrame = frame_;
     return *item;

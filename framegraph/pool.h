@@ -57,6 +57,7 @@ class ResourcePool {
     uint32_t usage;
     uint64_t store = 0;  // history: store id, entry, slot (store 0: transient)
     uint32_t entry = 0, slot = 0;
+    bool operator==(const Key&) const = default;
   };
   struct Item {
     Key key;

@@ -40,13 +40,13 @@ void GpuTimer::begin(VkCommandBuffer cmd, const std::string& pass) {
     return;
   }
   names_.push_back(pass);
-  vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, pool_,
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, pool_,
                        uint32_t(2 * (names_.size() - 1)));
 }
 
 void GpuTimer::end(VkCommandBuffer cmd) {
   if (!pool_ || names_.empty() || names_.size() > maxPasses_) return;
-  vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, pool_,
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, pool_,
                        uint32_t(2 * (names_.size() - 1) + 1));
 }
 

@@ -46,7 +46,7 @@ class FramegraphRun : public test::VulkanTest {
     pool_ = std::make_unique<fg::ResourcePool>(ctx().device(), ctx().physicalDevice());
     host_ = vk::Buffer(ctx(), kValues.size, VK_BUFFER_USAGE_TRANSFER_DST_BIT, vk::MemoryUse::HostVisible,
                        "host");
-    labels_ = fg::DebugLabels::load(ctx().instance());
+    labels_ = {ctx().fn().cmdBeginDebugUtilsLabel, ctx().fn().cmdEndDebugUtilsLabel};
   }
   void TearDown() override {
     fill_ = {};
@@ -133,7 +133,7 @@ class FramegraphRun : public test::VulkanTest {
   }
 
   void run(fg::Graph& g, const fg::CompiledGraph& plan, fg::GpuTimer* timer = nullptr) {
-    ctx().submitAndWait([&](VkCommandBuffer cmd) { g.execute(plan, cmd, *pool_, timer, &labels_); });
+    ctx().submitAndWait([&](VkCommandBuffer cmd) { g.execute(plan, cmd, *pool_, timer, &labels_, ctx().fn().cmdPipelineBarrier2); });
   }
 
   std::vector<float> hostValues() const {
@@ -177,7 +177,9 @@ TEST_F(FramegraphRun, ComputeChainToHostWithTimestamps) {
   for (size_t i = 0; i < t.size(); ++i) {
     EXPECT_EQ(t[i].name, plan.passes[i].name);
     EXPECT_GE(t[i].durationMs, 0.0);
-    if (i > 0) EXPECT_GE(t[i].startMs, t[i - 1].startMs) << "passes run in plan order";
+    if (i > 0) {
+      EXPECT_GE(t[i].startMs, t[i - 1].startMs) << "passes run in plan order";
+    }
     total += t[i].durationMs;
   }
   EXPECT_EQ(t[0].startMs, 0.0);
@@ -250,7 +252,9 @@ TEST_F(FramegraphRun, HistoryBufferAccumulatesAcrossFrames) {
     std::vector<float> got = hostValues();
     for (uint32_t i = 0; i < kCount; ++i) ASSERT_EQ(got[i], float(frame)) << "frame " << frame;
     EXPECT_NE(prevBuffer, curBuffer);
-    if (frame > 1) EXPECT_EQ(prevBuffer, lastCurrent) << "last frame's current is read as previous";
+    if (frame > 1) {
+      EXPECT_EQ(prevBuffer, lastCurrent) << "last frame's current is read as previous";
+    }
     lastCurrent = curBuffer;
   }
   EXPECT_EQ(store.framesWritten("count"), 3u);
