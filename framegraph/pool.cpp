@@ -138,7 +138,12 @@ void ResourcePool::create(Item& item) {
   item.image.memory = allocate(req);
   check(vkBindImageMemory(device_, item.image.image, item.image.memory, 0), "vkBindImageMemory");
 
-  // Views sample or attach the depth aspect of depth/stencil formats.
+  // Views exist only for usages that take one (a transfer-only image may not have one);
+  // they sample or attach the depth aspect of depth/stencil formats.
+  const VkImageUsageFlags viewUsage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_STORAGE_BIT |
+                                      VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT |
+                                      VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT;
+  if (!(k.usage & viewUsage)) return;
   VkImageAspectFlags aspect = aspectOfFormat(d.format);
   if (aspect & VK_IMAGE_ASPECT_DEPTH_BIT) aspect = VK_IMAGE_ASPECT_DEPTH_BIT;
   VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};

@@ -260,4 +260,74 @@ TEST_F(FramegraphRun, HistoryBufferAccumulatesAcrossFrames) {
   EXPECT_EQ(store.framesWritten("count"), 3u);
 }
 
+TEST_F(FramegraphRun, CubeTransientHasOneViewPerFace) {
+  // Each face is cleared to its own value through its layer view (dynamic rendering), then
+  // all six faces are copied out: a wrong or shared layer view gives wrong values.
+  constexpr uint32_t kSize = 4, kFaceTexels = kSize * kSize;
+  const fg::ImageDesc cube{VK_FORMAT_R32_SFLOAT, {kSize, kSize}, 6, 1, true};
+  const fg::BufferDesc out{6 * kFaceTexels * sizeof(float)};
+  ASSERT_LE(out.size, kValues.size);
+  fg::Graph g;
+  struct Faces { fg::ImageHandle cube; };
+  std::vector<VkImageView> views;
+  const Faces& faces = g.addPass<Faces>("faces",
+      [&](fg::PassBuilder& b, Faces& d) { d.cube = b.write(b.create("cube", cube), Access::ColorAttachment); },
+      [&](const Faces& d, fg::PassContext& pc) {
+        views.push_back(pc.view(d.cube));
+        for (uint32_t face = 0; face < 6; ++face) {
+          VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+          color.imageView = pc.view(d.cube, face);
+          color.imageLayout = fg::layoutOf(Access::ColorAttachment);
+          color.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+          color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+          color.clearValue.color = {{float(face + 1), 0, 0, 0}};
+          VkRenderingInfo info{VK_STRUCTURE_TYPE_RENDERING_INFO};
+          info.renderArea = {{0, 0}, {kSize, kSize}};
+          info.layerCount = 1;
+          info.colorAttachmentCount = 1;
+          info.pColorAttachments = &color;
+          ctx().fn().cmdBeginRendering(pc.cmd, &info);
+          ctx().fn().cmdEndRendering(pc.cmd);
+          views.push_back(color.imageView);
+        }
+      });
+  fg::BufferHandle host = g.importBuffer("host", host_.buffer, out, Access::None, Access::HostRead);
+  struct Copy { fg::ImageHandle in; fg::BufferHandle out; };
+  g.addPass<Copy>("readback",
+      [&](fg::PassBuilder& b, Copy& d) {
+        d.in = b.read(faces.cube, Access::TransferSrc);
+        d.out = b.write(host, Access::TransferDst);
+      },
+      [&](const Copy& d, fg::PassContext& pc) {
+        VkBufferImageCopy region{};
+        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 6};
+        region.imageExtent = {kSize, kSize, 1};
+        vkCmdCopyImageToBuffer(pc.cmd, pc.image(d.in), fg::layoutOf(Access::TransferSrc),
+                               pc.buffer(d.out), 1, &region);
+      });
+  run(g, g.compile());
+  ASSERT_EQ(views.size(), 7u);
+  for (size_t i = 0; i < views.size(); ++i)
+    for (size_t j = 0; j < i; ++j) EXPECT_NE(views[i], views[j]) << i << " " << j;
+  std::vector<float> got = hostValues();
+  for (uint32_t face = 0; face < 6; ++face)
+    for (uint32_t t = 0; t < kFaceTexels; ++t)
+      ASSERT_EQ(got[face * kFaceTexels + t], float(face + 1)) << "face " << face;
+}
+
+TEST_F(FramegraphRun, TransferOnlyImageNeedsNoView) {
+  fg::Graph g;
+  struct Fill { fg::ImageHandle img; };
+  const Fill& fill = g.addPass<Fill>("clear",
+      [&](fg::PassBuilder& b, Fill& d) { d.img = b.write(b.create("img", kImage), Access::TransferDst); },
+      [](const Fill& d, fg::PassContext& pc) {
+        VkClearColorValue value{{7.0f, 0, 0, 0}};
+        VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        vkCmdClearColorImage(pc.cmd, pc.image(d.img), fg::layoutOf(Access::TransferDst), &value, 1, &range);
+      });
+  addImageReadback(g, fill.img);
+  run(g, g.compile());
+  for (float v : hostValues()) ASSERT_EQ(v, 7.0f);
+}
+
 }  // namespace
