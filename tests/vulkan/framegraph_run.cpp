@@ -260,6 +260,23 @@ TEST_F(FramegraphRun, HistoryBufferAccumulatesAcrossFrames) {
   EXPECT_EQ(store.framesWritten("count"), 3u);
 }
 
+TEST_F(FramegraphRun, PoolFreesObjectsUnusedForKeepFrames) {
+  pool_ = std::make_unique<fg::ResourcePool>(ctx().device(), ctx().physicalDevice(), /*keepFrames=*/1);
+  for (int frame = 0; frame < 3; ++frame) {
+    fg::Graph g;
+    fg::BufferHandle values = addFill(g);
+    if (frame == 0) {
+      addImageReadback(g, addToImage(g, values, "toImage"));
+    } else {
+      g.addPass("keep", [&](fg::PassBuilder& b) { b.read(values, Access::StorageReadCompute); b.sideEffect(); },
+                [](fg::PassContext&) {});
+    }
+    run(g, g.compile());
+    EXPECT_EQ(pool_->bufferCount(), 1u) << "frame " << frame;
+    EXPECT_EQ(pool_->imageCount(), frame < 2 ? 1u : 0u) << "frame " << frame;
+  }
+}
+
 TEST_F(FramegraphRun, CubeTransientHasOneViewPerFace) {
   // Each face is cleared to its own value through its layer view (dynamic rendering), then
   // all six faces are copied out: a wrong or shared layer view gives wrong values.
