@@ -40,6 +40,8 @@ void Graph::addPass(std::string name, const std::function<void(PassBuilder&)>& s
 }
 
 uint32_t Graph::addResource(Resource r) {
+  if (r.final == Access::None)
+    throw GraphError("frame graph: import '" + r.name + "' has final access None; leave it unset");
   r.producers.assign(1, kNone);
   resources_.push_back(std::move(r));
   return uint32_t(resources_.size() - 1);

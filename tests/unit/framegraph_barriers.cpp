@@ -232,3 +232,29 @@ TEST(FramegraphBarriers, HistoryPreviousKeepsLastFramesLayout) {
     store.endFrame(plan);
   }
 }
+
+TEST(FramegraphBarriers, DepthWriteThenSampledShadowMap) {
+  const fg::ImageDesc depth{VK_FORMAT_D32_SFLOAT, {256, 256}, 6, 1, true};
+  fg::Graph g;
+  fg::ImageHandle map;
+  g.addPass("shadow", [&](fg::PassBuilder& b) { map = b.write(b.create("shadow map", depth), Access::DepthAttachment); }, noop);
+  g.addPass("depthTest", [&](fg::PassBuilder& b) { b.read(map, Access::DepthRead); b.sideEffect(); }, noop);
+  g.addPass("shade", [&](fg::PassBuilder& b) { b.read(map, Access::SampledFragment); b.sideEffect(); }, noop);
+  fg::CompiledGraph plan = g.compile();
+  const VkPipelineStageFlags2 tests =
+      VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+  auto ro = barriersOn(plan, "depthTest", "shadow map");
+  ASSERT_EQ(ro.size(), 1u);
+  EXPECT_EQ(ro[0].srcStage, tests);
+  EXPECT_EQ(ro[0].srcAccess, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+                                 VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
+  EXPECT_EQ(ro[0].oldLayout, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL);
+  EXPECT_EQ(ro[0].newLayout, VK_IMAGE_LAYOUT_DEPTH_STENCIL_READ_ONLY_OPTIMAL);
+  auto sampled = barriersOn(plan, "shade", "shadow map");
+  ASSERT_EQ(sampled.size(), 1u) << "a read in another layout is a new group";
+  EXPECT_EQ(sampled[0].srcStage, tests);
+  EXPECT_EQ(sampled[0].dstStage, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT);
+  EXPECT_EQ(sampled[0].newLayout, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+  EXPECT_EQ(plan.resources[plan.findResource("shadow map")].usage,
+            uint32_t(VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT));
+}

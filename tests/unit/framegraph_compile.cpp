@@ -438,3 +438,9 @@ TEST(FramegraphGraphviz, ContainsEveryPassAndMarksCulledOnes) {
   std::string pline = dot.substr(producerLine, dot.find('\n', producerLine) - producerLine);
   EXPECT_EQ(pline.find("dashed"), std::string::npos) << pline;
 }
+
+TEST(FramegraphValidate, ImportFinalAccessNoneIsRejected) {
+  fg::Graph g;
+  std::string msg = errorOf([&] { g.importBuffer("out", VK_NULL_HANDLE, kBuffer, Access::None, Access::None); });
+  EXPECT_NE(msg.find("'out'"), std::string::npos) << msg;
+}
