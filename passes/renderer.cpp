@@ -99,7 +99,7 @@ void Renderer::submit(fg::Graph& graph, VkSemaphore wait, VkSemaphore signal) {
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   BOUNCE_VK(vkBeginCommandBuffer(cmd_, &bi));
-  graph.execute(plan_, cmd_, pool_, timer_.supported() ? &timer_ : nullptr, &labels_);
+  graph.execute(plan_, cmd_, pool_, timer_.supported() ? &timer_ : nullptr, &labels_, ctx_.fn().cmdPipelineBarrier2);
   BOUNCE_VK(vkEndCommandBuffer(cmd_));
   BOUNCE_VK(vkResetFences(ctx_.device(), 1, &fence_));
   const VkPipelineStageFlags waitStage = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;

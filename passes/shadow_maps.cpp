@@ -94,7 +94,8 @@ ShadowMaps::ShadowMaps(const vk::Context& ctx, const render::GpuScene& scene, co
   d.vertexSpirv = spv_shadow_vert;
   d.pushConstantBytes = sizeof(gpu::ShadowPush);
   d.vertexBindings = render::GpuScene::vertexBindings();
-  d.vertexAttributes = render::GpuScene::vertexAttributes();
+  for (const auto& a : render::GpuScene::vertexAttributes())
+    if (a.location != 1) d.vertexAttributes.push_back(a);  // no normals in depth-only drawing
   d.depthFormat = kDepth;
   d.cullMode = VK_CULL_MODE_NONE;  // thin and single-sided geometry must still cast
   d.depthCompare = VK_COMPARE_OP_LESS_OR_EQUAL;
