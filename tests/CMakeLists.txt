@@ -27,3 +27,33 @@ foreach(suite unit vulkan scene)
       DISCOVERY_TIMEOUT 60)
   endforeach()
 endforeach()
+
+# The walkthrough app end to end (label app): its command line, bad input, a headless run
+# with a camera path and a profile, and a window with a swapchain under Xvfb.
+if(TARGET walkthrough)
+  set(wt $<TARGET_FILE:walkthrough>)
+  set(app_out ${CMAKE_BINARY_DIR}/test-app)
+  add_test(NAME app.help COMMAND ${wt} --help)
+  set_tests_properties(app.help PROPERTIES LABELS app PASS_REGULAR_EXPRESSION "usage: walkthrough")
+  add_test(NAME app.bad_size COMMAND ${wt} --headless --size 0x5)
+  set_tests_properties(app.bad_size PROPERTIES LABELS app
+    PASS_REGULAR_EXPRESSION "error: --size 0: expected a number in 1\\.\\.16384")
+  add_test(NAME app.unknown_option COMMAND ${wt} --frobnicate)
+  set_tests_properties(app.unknown_option PROPERTIES LABELS app
+    PASS_REGULAR_EXPRESSION "error: unknown option --frobnicate")
+  add_test(NAME app.missing_scene COMMAND ${wt} --headless --scene ${app_out}/no-such-scene.gltf)
+  set_tests_properties(app.missing_scene PROPERTIES LABELS app
+    PASS_REGULAR_EXPRESSION "error: .*no-such-scene\\.gltf")
+  add_test(NAME app.bad_camera_path COMMAND ${wt} --headless --camera-path ${CMAKE_SOURCE_DIR}/content/cornell-box.gltf)
+  set_tests_properties(app.bad_camera_path PROPERTIES LABELS app
+    PASS_REGULAR_EXPRESSION "error: .*cornell-box\\.gltf")
+  add_test(NAME app.headless_cornell COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/headless_cornell.sh ${wt}
+    ${app_out}/headless ${CMAKE_SOURCE_DIR}/content/camera-paths/cornell-orbit.json)
+  set_tests_properties(app.headless_cornell PROPERTIES LABELS app)
+  find_program(XVFB_RUN xvfb-run)
+  if(XVFB_RUN)
+    add_test(NAME app.window_xvfb COMMAND ${XVFB_RUN} -a -s "-screen 0 1024x768x24"
+      bash ${CMAKE_CURRENT_SOURCE_DIR}/app/window.sh ${wt} ${app_out}/window)
+    set_tests_properties(app.window_xvfb PROPERTIES LABELS app TIMEOUT 300)
+  endif()
+endif()

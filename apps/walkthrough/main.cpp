@@ -142,6 +142,12 @@ int run(const walkthrough::Options& o) {
     const uint64_t frames = o.frames.value_or(~0ull);
     for (; frame < frames && !window->shouldClose() && !g_interrupted; ++frame) {
       window->pollEvents();
+      if (o.testWindowEvents) {
+        if (frame == 3) glfwSetWindowSize(window->handle(), int(width) + 120, int(height) + 90);
+        if (frame == 6) glfwIconifyWindow(window->handle());
+        if (frame == 7) glfwRestoreWindow(window->handle());
+        if (frame == 3 || frame == 6 || frame == 7) window->pollEvents();
+      }
       window->waitWhileMinimised();
       const double now = glfwGetTime();
       const double dt = now - lastTime;

@@ -85,6 +85,7 @@ Options parseOptions(const std::vector<std::string>& args) {
     } else if (a == "--device") o.device = number<int>(a, value(), 0, 64);
     else if (a == "--list-devices") o.listDevices = true;
     else if (a == "--validation") o.validation = true;
+    else if (a == "--test-window-events") o.testWindowEvents = true;
     else throw Error("unknown option " + a + " (see --help)");
   }
   return o;

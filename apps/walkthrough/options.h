@@ -25,6 +25,7 @@ struct Options {
   bool indirect = true;
   uint32_t shadowCubeSize = 1024, shadowMapSize = 2048;
   bool help = false;
+  bool testWindowEvents = false;     // tests: resize at frame 3, minimise + restore at 6-7
 };
 
 // Throws bounce::Error naming the argument on anything unknown, missing or absurd.
