@@ -10,7 +10,7 @@ namespace {
 
 // Upper bound on elements * components for accessors that are not backed by a buffer (all
 // zeros, or sparse): keeps a hostile "count" from allocating without limit.
-constexpr uint64_t kMaxUnbackedValues = uint64_t(1) << 28;
+constexpr uint64_t kMaxUnbackedValues = uint64_t(1) << 24;
 
 size_t componentSize(int componentType) {
   switch (componentType) {

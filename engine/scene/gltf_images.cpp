@@ -23,6 +23,12 @@ bool decodeImage(const uint8_t* bytes, size_t size, Texture* out, std::string* w
     return false;
   }
   int w = 0, h = 0, channels = 0;
+  // A few bytes of header can claim a huge image; refuse before allocating for it.
+  constexpr uint64_t kMaxTexels = uint64_t(1) << 28;  // 16k x 16k
+  if (stbi_info_from_memory(bytes, int(size), &w, &h, &channels) && uint64_t(w) * uint64_t(h) > kMaxTexels) {
+    *why = std::to_string(w) + " x " + std::to_string(h) + " is larger than bounce accepts (2^28 texels)";
+    return false;
+  }
   stbi_uc* pixels = stbi_load_from_memory(bytes, int(size), &w, &h, &channels, 4);
   if (!pixels) {
     const char* reason = stbi_failure_reason();

@@ -33,16 +33,19 @@ void checkExtensions(const tinygltf::Model& model, const LoadContext& ctx) {
   }
 }
 
-void addLines(const std::string& text, const std::string& prefix, const LoadContext& ctx) {
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) ctx.warn("", prefix + line);
-}
-
+// tinygltf's messages can quote a whole data URI: keep them to one readable line.
 std::string oneLine(std::string text) {
   while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
   std::replace(text.begin(), text.end(), '\n', ' ');
+  constexpr size_t kMaxLength = 400;
+  if (text.size() > kMaxLength) text = text.substr(0, kMaxLength) + "...";
   return text;
+}
+
+void addLines(const std::string& text, const std::string& prefix, const LoadContext& ctx) {
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) ctx.warn("", prefix + oneLine(line));
 }
 
 tinygltf::Model parseGltf(const GltfBytes& file, const std::filesystem::path& path,

@@ -12,8 +12,10 @@ namespace {
 
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
-// A hostile file can instance a big mesh many times; refuse before memory runs out.
-constexpr size_t kMaxSceneVertices = size_t(1) << 27;
+// A hostile file can instance a big mesh many times; refuse before memory runs out
+// (2^25 vertices are 1 GiB; Sponza has 184k).
+constexpr size_t kMaxSceneVertices = size_t(1) << 25;
+constexpr size_t kMaxSceneIndices = size_t(1) << 27;
 
 // Triangles thinner than this (sin of the corner angle, squared) are treated as zero-area.
 constexpr float kDegenerateSin2 = 1e-12f;
@@ -176,8 +178,10 @@ void appendMeshInstance(const tinygltf::Model& model, const MeshInstance& instan
 
     const size_t firstIndex = scene.indices.size();
     const size_t firstVertex = scene.vertices.size();
-    if (firstVertex + (normals.empty() ? corners.size() : n) > kMaxSceneVertices)
-      ctx.fail(path, "the scene would exceed " + std::to_string(kMaxSceneVertices) + " vertices");
+    if (firstVertex + (normals.empty() ? corners.size() : n) > kMaxSceneVertices ||
+        firstIndex + corners.size() > kMaxSceneIndices)
+      ctx.fail(path, "the scene would exceed " + std::to_string(kMaxSceneVertices) + " vertices or " +
+                         std::to_string(kMaxSceneIndices) + " indices");
     size_t dropped = 0;
     if (normals.empty()) {
       // Spec 3.7.2.1: without normals, flat normals; each triangle gets its own vertices.

@@ -42,7 +42,10 @@ std::vector<int> checkNodeGraph(const tinygltf::Model& model, const LoadContext&
     }
     if (n >= 0 && state[size_t(n)] == OnChain) {
       std::string cycle = indexed("nodes", size_t(n));
-      for (int m = parent[size_t(n)]; m != n; m = parent[size_t(m)]) cycle += " -> " + indexed("nodes", size_t(m));
+      int shown = 0;
+      for (int m = parent[size_t(n)]; m != n; m = parent[size_t(m)])
+        if (++shown <= 8) cycle += " -> " + indexed("nodes", size_t(m));
+      if (shown > 8) cycle += " -> ... (" + std::to_string(shown - 8) + " more)";
       ctx.fail(indexed("nodes", size_t(n)), "node cycle (child -> parent): " + cycle + " -> " + indexed("nodes", size_t(n)));
     }
     for (int m : chain) state[size_t(m)] = Done;
