@@ -197,11 +197,6 @@ ByteSpan bufferViewBytes(const tinygltf::Model& model, int viewIndex, const std:
   return Checked{model, ctx, path}.view(viewIndex, "image");
 }
 
-size_t accessorCount(const tinygltf::Model& model, int index, const std::string& path,
-                     const LoadContext& ctx) {
-  return accessorAt(model, index, path, ctx).count;
-}
-
 std::vector<float> readFloatAccessor(const tinygltf::Model& model, int index, int expectedType,
                                      const std::string& path, const LoadContext& ctx) {
   const tinygltf::Accessor& a = accessorAt(model, index, path, ctx);

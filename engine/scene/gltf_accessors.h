@@ -32,8 +32,4 @@ struct ByteSpan {
 ByteSpan bufferViewBytes(const tinygltf::Model& model, int viewIndex, const std::string& path,
                          const LoadContext& ctx);
 
-// Number of elements of accessor `index` after validating only that it exists.
-size_t accessorCount(const tinygltf::Model& model, int index, const std::string& path,
-                     const LoadContext& ctx);
-
 }  // namespace bounce::scene::detail

@@ -12,6 +12,7 @@
 #include <tiny_gltf.h>
 
 #include <algorithm>
+#include <fstream>
 #include <sstream>
 
 namespace bounce::scene {
@@ -48,20 +49,60 @@ void addLines(const std::string& text, const std::string& prefix, const LoadCont
     if (!line.empty()) ctx.warn("", prefix + oneLine(line));
 }
 
+// File access for the buffers and images a glTF names. Replaces tinygltf's own, which opens
+// directories and other non-files and then tries to allocate their "size".
+bool isRegularFile(const std::string& path, void*) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
+}
+
+std::string sameFilePath(const std::string& path, void*) { return path; }
+
+bool readRegularFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*) {
+  constexpr uintmax_t kMaxFileSize = uintmax_t(1) << 31;  // tinygltf passes image sizes as int
+  std::error_code ec;
+  uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec || !std::filesystem::is_regular_file(path, ec)) {
+    if (err) *err += "not a readable file: " + path + "\n";
+    return false;
+  }
+  if (size >= kMaxFileSize) {
+    if (err) *err += "file larger than 2 GiB: " + path + "\n";
+    return false;
+  }
+  std::ifstream in(path, std::ios::binary);
+  out->resize(size_t(size));
+  if (!in || (size > 0 && !in.read(reinterpret_cast<char*>(out->data()), std::streamsize(size)))) {
+    if (err) *err += "read error: " + path + "\n";
+    return false;
+  }
+  return true;
+}
+
+bool refuseWrite(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err += "bounce does not write glTF files\n";
+  return false;
+}
+
 tinygltf::Model parseGltf(const GltfBytes& file, const std::filesystem::path& path,
                           EncodedImages& images, const LoadContext& ctx) {
   tinygltf::TinyGLTF parser;
   parser.SetImageLoader(keepEncodedImage, &images);
+  parser.SetFsCallbacks({isRegularFile, sameFilePath, readRegularFile, refuseWrite, nullptr});
   tinygltf::Model model;
   std::string err, warn;
   std::string baseDir = path.parent_path().string();
   if (baseDir.empty()) baseDir = ".";
-  bool ok = file.binary
-                ? parser.LoadBinaryFromMemory(&model, &err, &warn, file.bytes.data(),
-                                              unsigned(file.bytes.size()), baseDir)
-                : parser.LoadASCIIFromString(&model, &err, &warn,
-                                             reinterpret_cast<const char*>(file.bytes.data()),
-                                             unsigned(file.bytes.size()), baseDir);
+  bool ok = false;
+  try {
+    ok = file.binary ? parser.LoadBinaryFromMemory(&model, &err, &warn, file.bytes.data(),
+                                                   unsigned(file.bytes.size()), baseDir)
+                     : parser.LoadASCIIFromString(&model, &err, &warn,
+                                                  reinterpret_cast<const char*>(file.bytes.data()),
+                                                  unsigned(file.bytes.size()), baseDir);
+  } catch (const std::exception& e) {  // e.g. bad_alloc for a hostile size
+    ctx.fail("", std::string("invalid glTF: ") + e.what());
+  }
   addLines(warn, "tinygltf: ", ctx);
   // tinygltf also reports problems it recovered from (e.g. a bad factor left at its default)
   // in `err` while succeeding: those are warnings.
@@ -70,9 +111,7 @@ tinygltf::Model parseGltf(const GltfBytes& file, const std::filesystem::path& pa
   return model;
 }
 
-}  // namespace
-
-Scene loadScene(const std::filesystem::path& gltfPath) {
+Scene loadSceneOrThrow(const std::filesystem::path& gltfPath) {
   Scene scene;
   scene.source = gltfPath;
   LoadContext ctx{gltfPath.string(), &scene.warnings};
@@ -127,6 +166,18 @@ Scene loadScene(const std::filesystem::path& gltfPath) {
                            " zero-length normals replaced by area-weighted face normals");
   if (scene.indices.empty()) ctx.fail("", "the scene contains no triangles");
   return scene;
+}
+
+}  // namespace
+
+Scene loadScene(const std::filesystem::path& gltfPath) {
+  try {
+    return loadSceneOrThrow(gltfPath);
+  } catch (const std::bad_alloc&) {
+    throw Error(gltfPath.string() + ": out of memory while loading");
+  } catch (const std::length_error& e) {
+    throw Error(gltfPath.string() + ": too large to load (" + e.what() + ")");
+  }
 }
 
 }  // namespace bounce::scene

@@ -42,7 +42,7 @@ namespace bounce::scene {
 struct Vertex {
   glm::vec3 position;  // world space (node transforms applied)
   glm::vec3 normal;    // world space, unit length (inverse-transpose of the node transform)
-  glm::vec2 uv;        // TEXCOORD_0, (0,0) when absent
+  glm::vec2 uv;        // TEXCOORD_0 ((0,0) = first texel of Texture::rgba8), (0,0) when absent
 };
 
 struct Texture {
@@ -124,7 +124,7 @@ struct Scene {
   std::vector<Camera> cameras;
   Bounds bounds;                      // of all vertices
   std::vector<std::string> warnings;  // also printed to stderr while loading
-  uint32_t droppedDegenerateTriangles = 0;
+  uint32_t droppedDegenerateTriangles = 0;  // zero-area triangles left out of `indices`
 
   size_t triangleCount() const { return indices.size() / 3; }
 };

@@ -9,6 +9,7 @@
 
 using namespace scene_test;
 using bounce::scene::loadScene;
+using bounce::scene::Scene;
 
 namespace {
 
@@ -429,6 +430,29 @@ TEST(SceneLoadErrors, LightIndexOutOfRange) {
   b.addTriangles(quadPositions(), quadIndices());
   b.addNode({{"extensions", {{"KHR_lights_punctual", {{"light", 2}}}}}});
   expectError(b.write(dir), {"nodes[1].extensions.KHR_lights_punctual.light", "light 2 does not exist"});
+}
+
+}  // namespace
+
+namespace {
+
+TEST(SceneLoadErrors, DirectoryAsBufferOrImage) {
+  TempDir dir;
+  fs::create_directories(dir.file("sub"));
+  GltfBuilder b;
+  b.addTriangles(quadPositions(), quadIndices(), {{"material", 0}});
+  json doc = b.finished(false, "sub");  // the buffer's uri names a directory
+  fs::path p = dir.file("dirbuffer.gltf");
+  writeText(p, doc.dump());
+  expectError(p, {"invalid glTF", "sub"});
+
+  b.doc["images"] = {{{"uri", "sub"}}};
+  b.doc["textures"] = {{{"source", 0}}};
+  b.doc["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+  fs::path q = b.write(dir);
+  Scene s = loadScene(q);
+  EXPECT_EQ(s.materials[0].baseColorTexture, -1);
+  EXPECT_TRUE(anyWarningHas(s.warnings, q.string(), "materials[0]", "'sub'"));
 }
 
 }  // namespace
