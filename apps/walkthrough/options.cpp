@@ -40,7 +40,8 @@ usage: walkthrough [options]
   --shadow-size C,M    shadow cube face and 2D map sizes (default 1024,2048)
   --device N           Vulkan device index (see --list-devices); default: prefer a discrete GPU
   --list-devices       list Vulkan devices and exit
-  --validation         enable the Vulkan validation layer (messages go to stderr)
+  --validation         enable the Vulkan validation layer (messages go to stderr; the
+                       default in Debug builds, where --no-validation turns it off)
   --help               this text
 
 window keys: W A S D move, Q E down/up, Shift faster, right mouse button + drag to look,
@@ -85,6 +86,7 @@ Options parseOptions(const std::vector<std::string>& args) {
     } else if (a == "--device") o.device = number<int>(a, value(), 0, 64);
     else if (a == "--list-devices") o.listDevices = true;
     else if (a == "--validation") o.validation = true;
+    else if (a == "--no-validation") o.validation = false;
     else if (a == "--test-window-events") o.testWindowEvents = true;
     else throw Error("unknown option " + a + " (see --help)");
   }

@@ -19,7 +19,11 @@ struct Options {
   std::filesystem::path graphDot;    // Graphviz of the last frame's compiled graph
   int device = -1;
   bool listDevices = false;
+#ifdef BOUNCE_VALIDATION_BY_DEFAULT
+  bool validation = true;
+#else
   bool validation = false;
+#endif
   float exposure = 0.0f;
   std::string view = "Standard";
   bool indirect = true;
