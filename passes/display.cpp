@@ -79,10 +79,7 @@ fg::ImageHandle DisplayPass::addToGraph(fg::Graph& graph, fg::ImageHandle hdr, f
         ri.colorAttachmentCount = 1;
         ri.pColorAttachments = &color;
         ctx_.fn().cmdBeginRendering(pc.cmd, &ri);
-        VkViewport vp{0, 0, float(extent.width), float(extent.height), 0, 1};
-        VkRect2D sc{{0, 0}, extent};
-        vkCmdSetViewport(pc.cmd, 0, 1, &vp);
-        vkCmdSetScissor(pc.cmd, 0, 1, &sc);
+        vk::setViewportAndScissor(pc.cmd, extent);
         vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline.pipeline);
         vk::DescriptorWrites()
             .image(0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, pc.view(d.hdr),

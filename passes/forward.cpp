@@ -77,14 +77,8 @@ ForwardOutput ForwardPass::addToGraph(fg::Graph& graph, const ForwardInputs& in,
         ri.pColorAttachments = &color;
         ri.pDepthAttachment = &depth;
         ctx_.fn().cmdBeginRendering(cmd, &ri);
-        VkViewport vp{0, 0, float(extent.width), float(extent.height), 0, 1};
-        VkRect2D sc{{0, 0}, extent};
-        vkCmdSetViewport(cmd, 0, 1, &vp);
-        vkCmdSetScissor(cmd, 0, 1, &sc);
-        VkDeviceSize offset = 0;
-        VkBuffer vb = scene_.vertexBuffer();
-        vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
-        vkCmdBindIndexBuffer(cmd, scene_.indexBuffer(), 0, VK_INDEX_TYPE_UINT32);
+        vk::setViewportAndScissor(cmd, extent);
+        scene_.bindGeometry(cmd);
         const vk::Pipeline* bound = nullptr;
         for (const render::Draw& draw : scene_.draws()) {
           const render::GpuMaterial& m = scene_.materials()[draw.material];

@@ -205,14 +205,8 @@ ShadowMapsOutput ShadowMaps::addToGraph(fg::Graph& graph, const LightSetup& ligh
             ctx_.fn().cmdEndRendering(cmd);
             return;
           }
-          VkViewport vp{0, 0, float(size), float(size), 0, 1};
-          VkRect2D sc{{0, 0}, {size, size}};
-          vkCmdSetViewport(cmd, 0, 1, &vp);
-          vkCmdSetScissor(cmd, 0, 1, &sc);
-          VkDeviceSize offset = 0;
-          VkBuffer vb = scene_.vertexBuffer();
-          vkCmdBindVertexBuffers(cmd, 0, 1, &vb, &offset);
-          vkCmdBindIndexBuffer(cmd, scene_.indexBuffer(), 0, VK_INDEX_TYPE_UINT32);
+          vk::setViewportAndScissor(cmd, {size, size});
+          scene_.bindGeometry(cmd);
           gpu::ShadowPush push{};
           push.viewProj = *viewProj;
           const vk::Pipeline* bound = nullptr;

@@ -67,6 +67,12 @@ VkDeviceSize GpuScene::bytes() const {
   return total;
 }
 
+void GpuScene::bindGeometry(VkCommandBuffer cmd) const {
+  const VkDeviceSize offset = 0;
+  vkCmdBindVertexBuffers(cmd, 0, 1, &vertices_.buffer, &offset);
+  vkCmdBindIndexBuffer(cmd, indices_.buffer, 0, VK_INDEX_TYPE_UINT32);
+}
+
 std::vector<VkVertexInputBindingDescription> GpuScene::vertexBindings() {
   return {{0, sizeof(scene::Vertex), VK_VERTEX_INPUT_RATE_VERTEX}};
 }

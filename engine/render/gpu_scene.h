@@ -39,6 +39,8 @@ class GpuScene {
   const std::vector<GpuMaterial>& materials() const { return materials_; }
   VkSampler sampler() const { return sampler_; }
   VkDeviceSize bytes() const;  // GPU memory held (geometry + textures)
+  // Binds the vertex buffer (binding 0) and the uint32 index buffer.
+  void bindGeometry(VkCommandBuffer cmd) const;
 
   // Vertex input layout of scene::Vertex (position 0, normal 1, uv 2).
   static std::vector<VkVertexInputBindingDescription> vertexBindings();

@@ -150,6 +150,13 @@ Pipeline createGraphicsPipeline(const Context& ctx, const GraphicsPipelineDesc& 
   return p;
 }
 
+void setViewportAndScissor(VkCommandBuffer cmd, VkExtent2D extent) {
+  const VkViewport vp{0, 0, float(extent.width), float(extent.height), 0, 1};
+  const VkRect2D sc{{0, 0}, extent};
+  vkCmdSetViewport(cmd, 0, 1, &vp);
+  vkCmdSetScissor(cmd, 0, 1, &sc);
+}
+
 DescriptorWrites& DescriptorWrites::buffer(uint32_t binding, VkDescriptorType type, VkBuffer buffer,
                                            VkDeviceSize offset, VkDeviceSize range) {
   VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};

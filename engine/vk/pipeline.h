@@ -61,6 +61,9 @@ Pipeline createComputePipeline(const Context& ctx, std::span<const uint32_t> spi
                                const std::vector<Binding>& bindings, uint32_t pushConstantBytes,
                                const char* name = nullptr);
 
+// Full-extent viewport (depth 0..1) and scissor, for the dynamic state every pipeline uses.
+void setViewportAndScissor(VkCommandBuffer cmd, VkExtent2D extent);
+
 // Push-descriptor writes collected for one vkCmdPushDescriptorSetKHR call.
 class DescriptorWrites {
  public:
