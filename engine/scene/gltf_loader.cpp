@@ -12,6 +12,7 @@
 #include <tiny_gltf.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -145,6 +146,9 @@ Scene loadSceneOrThrow(const std::filesystem::path& gltfPath) {
     if (visited[size_t(p.node)]) ctx.fail(path, "listed more than once as a scene root");
     visited[size_t(p.node)] = true;
     const glm::mat4 world = p.parentWorld * localTransform(node, path, ctx);
+    for (int c = 0; c < 4; ++c)
+      if (!std::isfinite(world[c].x + world[c].y + world[c].z + world[c].w))
+        ctx.fail(path, "the world transform overflows a float");
 
     if (node.mesh >= 0 || node.mesh < -1) {
       if (size_t(node.mesh) >= model.meshes.size())

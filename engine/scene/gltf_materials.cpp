@@ -11,7 +11,7 @@ namespace {
 
 bool allFinite(const std::vector<double>& v) {
   for (double x : v)
-    if (!std::isfinite(x)) return false;
+    if (!finiteAsFloat(x)) return false;
   return true;
 }
 
@@ -32,7 +32,7 @@ float emissiveStrength(const tinygltf::Material& m, const std::string& path, con
   if (!ext.IsObject() || !ext.Has("emissiveStrength")) return 1.0f;  // the default is 1
   const tinygltf::Value& s = ext.Get("emissiveStrength");
   double strength = s.IsNumber() ? s.GetNumberAsDouble() : -1.0;
-  if (!std::isfinite(strength) || strength < 0)
+  if (!finiteAsFloat(strength) || strength < 0)
     ctx.fail(path + ".extensions.KHR_materials_emissive_strength.emissiveStrength",
              "must be a finite number >= 0");
   return float(strength);
@@ -106,8 +106,10 @@ void loadMaterials(const tinygltf::Model& model, const EncodedImages& images, Sc
     if (glm::any(glm::lessThan(emissiveFactor, glm::vec3(0))))
       ctx.fail(path + ".emissiveFactor", "must not be negative");
     m.emissive = emissiveFactor * emissiveStrength(gm, path, ctx);
+    if (!std::isfinite(m.emissive.r + m.emissive.g + m.emissive.b))
+      ctx.fail(path + ".extensions.KHR_materials_emissive_strength", "emission overflows a float");
     m.alphaMode = alphaMode(gm.alphaMode, path, ctx);
-    if (!std::isfinite(gm.alphaCutoff) || gm.alphaCutoff < 0)
+    if (!finiteAsFloat(gm.alphaCutoff) || gm.alphaCutoff < 0)
       ctx.fail(path + ".alphaCutoff", "must be a finite number >= 0");
     m.alphaCutoff = float(gm.alphaCutoff);
     m.doubleSided = gm.doubleSided;

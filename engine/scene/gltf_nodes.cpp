@@ -55,7 +55,7 @@ std::vector<int> checkNodeGraph(const tinygltf::Model& model, const LoadContext&
 
 static bool allFinite(const std::vector<double>& v) {
   for (double x : v)
-    if (!std::isfinite(x)) return false;
+    if (!finiteAsFloat(x)) return false;
   return true;
 }
 

@@ -7,7 +7,7 @@
 namespace bounce::scene::detail {
 namespace {
 
-bool finite(double x) { return std::isfinite(x); }
+bool finite(double x) { return finiteAsFloat(x); }
 
 // World position and unit -Z / +Y axes of a node; throws if the transform collapses them.
 struct Frame {
@@ -89,6 +89,8 @@ std::optional<Light> placePunctualLight(const tinygltf::Model& model, const tiny
   }
   if (!finite(gl.intensity) || gl.intensity < 0) ctx.fail(path + ".intensity", "must be finite and >= 0");
   l.intensity = float(gl.intensity);
+  glm::vec3 radiant = l.color * l.intensity;
+  if (!std::isfinite(radiant.r + radiant.g + radiant.b)) ctx.fail(path, "color * intensity overflows a float");
   if (!finite(gl.range) || gl.range < 0) ctx.fail(path + ".range", "must be finite and >= 0");
   l.range = float(gl.range);
   if (l.type == LightType::Spot) {

@@ -3,6 +3,7 @@
 // ("<file>: <element>: <problem>"), so every message names the input the same way.
 #include "engine/error.h"
 
+#include <cmath>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -26,6 +27,9 @@ struct LoadContext {
     warnings->push_back(std::move(line));
   }
 };
+
+// glTF numbers are doubles; bounce works in floats. Values that overflow a float are errors.
+inline bool finiteAsFloat(double v) { return std::isfinite(float(v)); }
 
 // "meshes[2]" style element paths.
 inline std::string indexed(const char* array, size_t index) {

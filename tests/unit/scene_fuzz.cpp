@@ -17,8 +17,9 @@ using namespace bounce::scene;
 
 namespace {
 
-constexpr uint32_t kSeed = 20240611;
-constexpr int kMutantsPerInput = 600;
+// Deterministic by default; BOUNCE_FUZZ_SEED / BOUNCE_FUZZ_COUNT allow longer local runs.
+uint32_t fuzzSeed() { return std::getenv("BOUNCE_FUZZ_SEED") ? uint32_t(std::stoul(std::getenv("BOUNCE_FUZZ_SEED"))) : 20240611u; }
+int mutantsPerInput() { return std::getenv("BOUNCE_FUZZ_COUNT") ? std::stoi(std::getenv("BOUNCE_FUZZ_COUNT")) : 600; }
 
 bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -149,12 +150,12 @@ void loadMutant(const fs::path& p, const std::string& what, FuzzCounts& counts) 
 
 void fuzz(const std::string& name, const std::string& gltfText, const std::string& glbBytes) {
   TempDir dir;
-  std::mt19937 rng(kSeed);
+  std::mt19937 rng(fuzzSeed());
   FuzzCounts counts;
   std::ostringstream quiet;  // warnings of hundreds of broken files are not of interest
   std::streambuf* saved = std::cerr.rdbuf(quiet.rdbuf());
   auto start = std::chrono::steady_clock::now();
-  for (int i = 0; i < kMutantsPerInput && !::testing::Test::HasFatalFailure(); ++i) {
+  for (int i = 0, n = mutantsPerInput(); i < n && !::testing::Test::HasFatalFailure(); ++i) {
     std::string what = name + " mutant " + std::to_string(i);
     int kind = i % 3;
     std::string bytes = kind == 0 ? mutateJson(gltfText, rng) : kind == 1 ? mutateBytes(gltfText, rng) : mutateBytes(glbBytes, rng);

@@ -456,3 +456,32 @@ TEST(SceneLoadErrors, DirectoryAsBufferOrImage) {
 }
 
 }  // namespace
+
+namespace {
+
+// Found by the fuzz test: doubles that are finite but overflow a float.
+TEST(SceneLoadErrors, NumbersThatOverflowAFloat) {
+  TempDir dir;
+  GltfBuilder b;
+  b.addTriangles(quadPositions(), quadIndices(), {{"material", 0}});
+  b.doc["materials"] = {{{"emissiveFactor", {1, 1, 1}},
+                         {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", 1e300}}}}}}};
+  expectError(b.write(dir), {"materials[0].extensions.KHR_materials_emissive_strength.emissiveStrength"});
+  b.doc["materials"] = {{{"emissiveFactor", {1, 1, 1}},
+                         {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", 3e38}}}}}},
+                        {{"emissiveFactor", {1, 1, 1e300}}}};
+  expectError(b.write(dir), {"materials[0].extensions.KHR_materials_emissive_strength", "overflows"});
+  b.doc["materials"].erase(0);
+  expectError(b.write(dir), {"materials[0].emissiveFactor", "finite"});
+  b.doc.erase("materials");
+  b.doc["meshes"][0]["primitives"][0].erase("material");
+  b.doc["nodes"][0]["translation"] = {1e300, 0, 0};
+  expectError(b.write(dir), {"nodes[0].translation", "finite"});
+  b.doc["nodes"][0]["translation"] = {3e38, 0, 0};
+  b.doc["nodes"][0]["scale"] = {3e38, 1, 1};
+  b.addNode({{"children", {0}}, {"scale", {10, 10, 10}}});
+  b.doc["scenes"][0]["nodes"] = {1};
+  expectError(b.write(dir), {"nodes[0]", "overflows a float"});
+}
+
+}  // namespace
