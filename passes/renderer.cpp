@@ -14,18 +14,6 @@ namespace {
 
 constexpr VkFormat kOffscreenFormat = VK_FORMAT_R8G8B8A8_UNORM;
 
-bool sameLights(const std::vector<scene::Light>& a, const std::vector<scene::Light>& b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i) {
-    const scene::Light &x = a[i], &y = b[i];
-    if (x.type != y.type || x.position != y.position || x.direction != y.direction || x.color != y.color ||
-        x.intensity != y.intensity || x.range != y.range || x.innerConeAngle != y.innerConeAngle ||
-        x.outerConeAngle != y.outerConeAngle || x.extentU != y.extentU || x.extentV != y.extentV)
-      return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 Renderer::Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings)
@@ -68,7 +56,7 @@ Renderer::Built Renderer::buildFrame(fg::Graph& graph, const FrameParams& params
                                      fg::ImageHandle target, VkFormat targetFormat) {
   const scene::Scene& scene = gpuScene_.scene();
   const LightSetup lights = setupLights(params.lights, scene.bounds, shadowSettings_);
-  const bool lightsChanged = !lastLights_ || !sameLights(*lastLights_, params.lights);
+  const bool lightsChanged = !lastLights_ || *lastLights_ != params.lights;
   lastLights_ = params.lights;
 
   gpu::FrameUniforms frame{};
@@ -76,15 +64,14 @@ Renderer::Built Renderer::buildFrame(fg::Graph& graph, const FrameParams& params
   frame.viewProj = params.camera.projection(aspect, nearPlane(scene), 0.0f) * params.camera.view();
   frame.cameraPosition = glm::vec4(params.camera.position, 1.0f);
   frame.counts = glm::uvec4(uint32_t(lights.lights.size()), params.indirect ? BOUNCE_FRAME_INDIRECT : 0u, 0, 0);
-  frame.params = glm::vec4(params.indirect ? 1.0f : 0.0f, 0, 0, 0);
   for (size_t i = 0; i < lights.lights.size(); ++i) frame.lights[i] = lights.lights[i];
 
   ForwardInputs in;
   in.shadows = shadows_.addToGraph(graph, lights, lightsChanged);
   in.indirect = graph.importBuffer("indirect irradiance", indirect_.buffer, {indirect_.size},
-                                   indirectWritten_ ? fg::Access::StorageReadVertex : fg::Access::None,
+                                   indirectImported_ ? fg::Access::StorageReadVertex : fg::Access::None,
                                    fg::Access::StorageReadVertex);
-  indirectWritten_ = true;
+  indirectImported_ = true;
   in.extent = extent;
   const ForwardOutput fwd = forward_.addToGraph(graph, in, frame);
   const fg::ImageHandle shown =

@@ -58,6 +58,9 @@ class Renderer {
   const std::string& graphviz() const { return graphviz_; }
   bool timestampsSupported() const { return timer_.supported(); }
   const render::GpuScene& gpuScene() const { return gpuScene_; }
+  // Indirect irradiance per scene vertex (vec4, rgb), read by forward shading; the GI
+  // passes (and tests) write it. Zero until then.
+  vk::Buffer& indirectIrradiance() { return indirect_; }
 
  private:
   struct Built {
@@ -82,7 +85,7 @@ class Renderer {
   VkFence fence_ = VK_NULL_HANDLE;
   VkSemaphore acquired_ = VK_NULL_HANDLE;
   std::optional<std::vector<scene::Light>> lastLights_;
-  bool indirectWritten_ = false;
+  bool indirectImported_ = false;  // imported before: its last access was the forward pass
   fg::CompiledGraph plan_;
   std::string graphviz_;
   std::vector<fg::PassTiming> timings_;
@@ -94,7 +97,7 @@ camera::CameraPose initialCamera(const scene::Scene& scene);
 // The scene's lights, or - for a scene without any light or emitter - one directional
 // "sun" from above at 60 degrees, so that it renders at all (said on stderr).
 std::vector<scene::Light> initialLights(const scene::Scene& scene);
-// The near plane for a scene (a millionth of its size is ample with reverse-Z).
+// The near plane for a scene: a ten-thousandth of its bounds diagonal (ample with reverse-Z).
 float nearPlane(const scene::Scene& scene);
 
 }  // namespace bounce::passes

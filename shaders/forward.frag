@@ -96,7 +96,7 @@ void main() {
   if ((material.flags.x & BOUNCE_MATERIAL_MASK) != 0u && albedo.a < material.emissive.w) discard;
   vec3 n = normalize(vNormal);
   if (!gl_FrontFacing) n = -n;
-  vec3 irradiance = directIrradiance(vPosition, n) + frame.params.x * vIndirect;
+  vec3 irradiance = directIrradiance(vPosition, n) + vIndirect;  // vIndirect is 0 when indirect is off
   vec3 radiance = albedo.rgb / kPi * irradiance + material.emissive.rgb;
   outColor = vec4(radiance, 1.0);
 }

@@ -51,7 +51,7 @@ struct FrameUniforms {
   mat4 viewProj;
   vec4 cameraPosition;  // xyz, w: exposure scale (unused by forward)
   uvec4 counts;         // x: light count, y: BOUNCE_FRAME_* flags
-  vec4 params;          // x: indirect scale
+  vec4 params;          // reserved
   GpuLight lights[BOUNCE_MAX_LIGHTS];
 };
 

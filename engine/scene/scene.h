@@ -90,6 +90,7 @@ struct Light {
   glm::vec3 extentU{0}, extentV{0};
 
   float area() const { return 4.0f * glm::length(glm::cross(extentU, extentV)); }
+  bool operator==(const Light&) const = default;
 };
 
 struct Camera {

@@ -157,38 +157,41 @@ void setViewportAndScissor(VkCommandBuffer cmd, VkExtent2D extent) {
   vkCmdSetScissor(cmd, 0, 1, &sc);
 }
 
+DescriptorWrites::Entry& DescriptorWrites::add(uint32_t binding, VkDescriptorType type) {
+  Entry& e = entries_.emplace_back();
+  e.write = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+  e.write.dstBinding = binding;
+  e.write.descriptorCount = 1;
+  e.write.descriptorType = type;
+  return e;
+}
+
 DescriptorWrites& DescriptorWrites::buffer(uint32_t binding, VkDescriptorType type, VkBuffer buffer,
                                            VkDeviceSize offset, VkDeviceSize range) {
-  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-  w.dstBinding = binding;
-  w.descriptorCount = 1;
-  w.descriptorType = type;
-  writes_.push_back(w);
-  buffers_.push_back({buffer, offset, range});
-  refs_.push_back({0, int(buffers_.size() - 1)});
+  add(binding, type).buffer = {buffer, offset, range};
   return *this;
 }
 
 DescriptorWrites& DescriptorWrites::image(uint32_t binding, VkDescriptorType type, VkImageView view,
                                           VkImageLayout layout, VkSampler sampler) {
-  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-  w.dstBinding = binding;
-  w.descriptorCount = 1;
-  w.descriptorType = type;
-  writes_.push_back(w);
-  images_.push_back({sampler, view, layout});
-  refs_.push_back({1, int(images_.size() - 1)});
+  add(binding, type).image = {sampler, view, layout};
   return *this;
 }
 
 void DescriptorWrites::push(const Context& ctx, VkCommandBuffer cmd, const Pipeline& pipeline) {
-  // Pointers are fixed up only now: the vectors no longer grow.
-  for (size_t i = 0; i < writes_.size(); ++i) {
-    if (refs_[i].first) writes_[i].pImageInfo = &images_[refs_[i].second];
-    else writes_[i].pBufferInfo = &buffers_[refs_[i].second];
+  // Pointers are set only now, when the entries no longer move.
+  std::vector<VkWriteDescriptorSet> writes;
+  writes.reserve(entries_.size());
+  for (Entry& e : entries_) {
+    const bool isImage = e.write.descriptorType == VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER ||
+                         e.write.descriptorType == VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE ||
+                         e.write.descriptorType == VK_DESCRIPTOR_TYPE_STORAGE_IMAGE ||
+                         e.write.descriptorType == VK_DESCRIPTOR_TYPE_SAMPLER;
+    if (isImage) e.write.pImageInfo = &e.image;
+    else e.write.pBufferInfo = &e.buffer;
+    writes.push_back(e.write);
   }
-  ctx.fn().cmdPushDescriptorSet(cmd, pipeline.bindPoint, pipeline.layout, 0, uint32_t(writes_.size()),
-                                writes_.data());
+  ctx.fn().cmdPushDescriptorSet(cmd, pipeline.bindPoint, pipeline.layout, 0, uint32_t(writes.size()), writes.data());
 }
 
 }  // namespace bounce::vk

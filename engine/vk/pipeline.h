@@ -74,10 +74,13 @@ class DescriptorWrites {
   void push(const Context& ctx, VkCommandBuffer cmd, const Pipeline& pipeline);
 
  private:
-  std::vector<VkWriteDescriptorSet> writes_;
-  std::vector<VkDescriptorBufferInfo> buffers_;
-  std::vector<VkDescriptorImageInfo> images_;
-  std::vector<std::pair<int, int>> refs_;  // (is image, index) per write
+  struct Entry {
+    VkWriteDescriptorSet write;
+    VkDescriptorBufferInfo buffer;
+    VkDescriptorImageInfo image;
+  };
+  Entry& add(uint32_t binding, VkDescriptorType type);
+  std::vector<Entry> entries_;
 };
 
 }  // namespace bounce::vk

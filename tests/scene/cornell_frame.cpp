@@ -176,4 +176,32 @@ TEST_F(CornellFrame, StaticLightsRenderShadowMapsOnceAndEveryPassIsTimed) {
   EXPECT_NE(renderer.plan().findPass("shadow maps"), nullptr);
 }
 
+TEST_F(CornellFrame, IndirectIrradianceInputIsMultipliedByThePixelsAlbedoAndToggles) {
+  passes::Renderer renderer(ctx(), scene_);
+  passes::FrameParams params;
+  params.camera = passes::initialCamera(scene_);
+  params.lights = passes::initialLights(scene_);
+  const glm::vec4 e(3.0f, 2.0f, 1.0f, 0.0f);  // a uniform incident irradiance
+  std::vector<glm::vec4> indirect(renderer.gpuScene().vertexCount(), e);
+  renderer.indirectIrradiance().upload(indirect.data(), indirect.size() * sizeof(glm::vec4));
+  const uint32_t W = 128, H = 128;
+  params.indirect = false;
+  const passes::FrameImages off = renderer.renderOffscreen(params, {W, H}, true);
+  params.indirect = true;
+  const passes::FrameImages on = renderer.renderOffscreen(params, {W, H}, true);
+  // Red wall on the left, green on the right: the added radiance is albedo / pi * E.
+  const struct {
+    double fx;
+    glm::dvec3 albedo;
+  } probes[] = {{0.06, {0.570068, 0.0430135, 0.0443706}}, {0.94, {0.105421, 0.37798, 0.076425}}};
+  for (const auto& probe : probes) {
+    const size_t i = (size_t(0.5 * H) * W + size_t(probe.fx * W)) * 4;
+    for (int c = 0; c < 3; ++c) {
+      const double added = double(on.hdr.pixels[i + c]) - double(off.hdr.pixels[i + c]);
+      const double expected = probe.albedo[c] / kPi * e[c];
+      EXPECT_NEAR(added, expected, 0.01 * expected + 2e-3) << "probe x " << probe.fx << " channel " << c;
+    }
+  }
+}
+
 }  // namespace
