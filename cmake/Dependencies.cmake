@@ -13,6 +13,10 @@ find_package(PkgConfig REQUIRED)
 # Debian's OpenColorIO CMake config resolves wrong paths: use pkg-config.
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# Dense linear algebra for the transport matrix (sgemm, LU): Debian's OpenBLAS (pthreads
+# build) and LAPACKE.
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 
 # Debian's OpenSubdivTargets.cmake names static libraries that are not shipped.
 find_path(OSD_INCLUDE_DIR opensubdiv/version.h REQUIRED)

@@ -8,6 +8,7 @@ PKGS=(
   glslang-tools glslang-dev spirv-tools
   libglm-dev libglfw3-dev libembree-dev libosd-dev libtinygltf-dev nlohmann-json3-dev
   libstb-dev libopencolorio-dev libopenexr-dev libgtest-dev libbenchmark-dev
+  libopenblas-dev liblapacke-dev
   xvfb xauth
 )
 missing=()

@@ -5,6 +5,7 @@ include(GoogleTest)
 #   unit    - no GPU (tests/unit)
 #   vulkan  - lavapipe with the validation layer; any validation message fails (tests/vulkan)
 #   scene   - whole scenes and frames (tests/scene)
+#   gi      - radiosity bake and GI passes: furnace, stability, GPU vs CPU reference (tests/gi)
 bounce_library(bounce_test_support ${CMAKE_CURRENT_SOURCE_DIR}/support bounce_passes bounce_engine GTest::gtest)
 get_target_property(support_type bounce_test_support TYPE)
 if(support_type STREQUAL "INTERFACE_LIBRARY")
@@ -16,7 +17,7 @@ target_compile_definitions(bounce_test_support ${support_scope}
   BOUNCE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
   BOUNCE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
-foreach(suite unit vulkan scene)
+foreach(suite unit vulkan scene gi)
   file(GLOB suite_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*.cpp)
   foreach(src ${suite_sources})
     get_filename_component(name ${src} NAME_WE)

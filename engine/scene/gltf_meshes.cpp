@@ -246,6 +246,7 @@ void appendMeshInstance(const tinygltf::Model& model, const MeshInstance& instan
     out.indexCount = uint32_t(indexCount);
     out.material = material;
     out.name = name;
+    out.areaLight = instance.areaLight || markedAsAreaLight(prim.extras);
     scene.primitives.push_back(std::move(out));
   }
 }

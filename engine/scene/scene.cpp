@@ -34,7 +34,7 @@ uint64_t hashScene(const Scene& scene) {
   h.value(uint64_t(scene.indices.size()));
   h.bytes(scene.indices.data(), scene.indices.size() * sizeof(uint32_t));
   h.value(uint64_t(scene.primitives.size()));
-  for (const Primitive& p : scene.primitives) h.value(p.firstIndex), h.value(p.indexCount), h.value(p.material);
+  for (const Primitive& p : scene.primitives) h.value(p.firstIndex), h.value(p.indexCount), h.value(p.material), h.value(uint32_t(p.areaLight));
   h.value(uint64_t(scene.materials.size()));
   for (const Material& m : scene.materials) {
     h.v3(glm::vec3(m.baseColorFactor)), h.f(m.baseColorFactor.a), h.v3(m.emissive), h.v3(m.meanAlbedo);

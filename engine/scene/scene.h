@@ -72,6 +72,9 @@ struct Primitive {
   uint32_t firstIndex = 0, indexCount = 0;
   uint32_t material = 0;  // index into Scene::materials
   std::string name;       // "<mesh name or meshes[i]>/<primitive index>"
+  // The emitter of an Area light in Scene::lights: its direct light is shaded analytically,
+  // so radiosity must not count its emission a second time.
+  bool areaLight = false;
 };
 
 enum class LightType { Point, Spot, Directional, Area };

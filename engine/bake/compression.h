@@ -1,0 +1,59 @@
+#pragma once
+// Block compression of a transport matrix (patches are already in Morton order of their
+// centres - buildPatches() sorts them - so nearby patches share blocks).
+//
+// Format (read as-is by shaders/gi_gather.comp): the matrix is cut into B x B blocks
+// (B = 8 or 16; the last block row/column padded with zeros). Blocks whose entries are all
+// zero are not stored. Per block row r: blocks blockRowStart[r] .. blockRowStart[r+1]-1, each
+// with its block column blockColumn[k] and wordsPerBlock() uint32 words in blockData:
+//   word 0: packHalf2x16(scale.r, scale.g)      word 1: packHalf2x16(scale.b, 0)
+//   words 2..: B*B uint8 codes q, row-major (row i of the block starts at word 2 + i*B/4),
+//              4 per word, least significant byte first
+// Entry value, channel c:  globalScale * scale_c * (q / 255)^2.
+// Codes encode the channel mean of an entry (square-root companding: fine steps for small
+// values); the per-block channel scales carry the block's colour.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "engine/bake/transport.h"
+
+namespace bounce::bake {
+
+enum class Compression { None, Block8, Block16 };
+std::string compressionName(Compression c);          // "none", "block8", "block16"
+Compression parseCompression(const std::string& s);  // throws bounce::Error naming s
+
+struct CompressedMatrix {
+  uint32_t n = 0;          // patches
+  uint32_t blockSize = 16; // B
+  uint32_t blockRows = 0;  // ceil(n / B), also the block columns
+  float globalScale = 1;
+  std::vector<uint32_t> blockRowStart;  // blockRows + 1
+  std::vector<uint32_t> blockColumn;    // one per stored block
+  std::vector<uint32_t> blockData;      // wordsPerBlock() per stored block
+
+  uint32_t wordsPerBlock() const { return 2 + blockSize * blockSize / 4; }
+  uint64_t blockCount() const { return blockColumn.size(); }
+  uint64_t bytes() const {
+    return 4 * (uint64_t(blockRowStart.size()) + blockColumn.size() + blockData.size());
+  }
+};
+
+// Multi-threaded (jobs threads, 0: all cores). Throws bounce::Error for blockSize not 8 or 16.
+CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs = 0);
+DenseRGB decompressMatrix(const CompressedMatrix& m);
+// y = M x in double precision (the CPU reference of the GPU gather over this format).
+std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<glm::vec3>& x);
+
+struct CompressionError {
+  double mean = 0, max = 0;  // relative error of M x per patch (see below)
+};
+// For each x in `inputs`: per patch e_i = |y'_i - y_i|_1 / max(|y_i|_1, 1e-3 * mean_i |y_i|_1),
+// y = exact x, y' = compressed x; mean and max over patches and inputs.
+CompressionError measureCompressionError(const CompressedMatrix& compressed, const DenseRGB& exact,
+                                         const std::vector<std::vector<glm::vec3>>& inputs);
+
+}  // namespace bounce::bake
