@@ -16,7 +16,8 @@ constexpr VkFormat kOffscreenFormat = VK_FORMAT_R8G8B8A8_UNORM;
 
 }  // namespace
 
-Renderer::Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings)
+Renderer::Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings,
+                   const bake::Bake* bake)
     : ctx_(ctx),
       gpuScene_(ctx, scene),
       shadowSettings_(settings.shadows),
@@ -25,6 +26,7 @@ Renderer::Renderer(const vk::Context& ctx, const scene::Scene& scene, const Rend
       display_(ctx, settings.view),
       pool_(ctx.device(), ctx.physicalDevice()),
       timer_(ctx.device(), ctx.physicalDevice(), ctx.queueFamily()) {
+  if (bake) gi_ = std::make_unique<RadiosityPasses>(ctx, *bake, gpuScene_.vertexCount(), settings.gi);
   labels_.begin = ctx.fn().cmdBeginDebugUtilsLabel;
   labels_.end = ctx.fn().cmdEndDebugUtilsLabel;
   const VkDeviceSize indirectBytes = VkDeviceSize(gpuScene_.vertexCount()) * 16;
@@ -72,6 +74,12 @@ Renderer::Built Renderer::buildFrame(fg::Graph& graph, const FrameParams& params
                                    indirectImported_ ? fg::Access::StorageReadVertex : fg::Access::None,
                                    fg::Access::StorageReadVertex);
   indirectImported_ = true;
+  // GI runs when its inputs changed: the lights (or indirect light was just switched back on).
+  const bool runGi = gi_ && params.indirect && (params.forceGi || !giLights_ || *giLights_ != params.lights);
+  if (runGi) {
+    in.indirect = gi_->addToGraph(graph, frame, in.shadows, in.indirect);
+    giLights_ = params.lights;
+  }
   in.extent = extent;
   const ForwardOutput fwd = forward_.addToGraph(graph, in, frame);
   const fg::ImageHandle shown =

@@ -17,6 +17,7 @@
 #include "framegraph/timer.h"
 #include "passes/display.h"
 #include "passes/forward.h"
+#include "passes/radiosity.h"
 #include "passes/shadow_maps.h"
 
 namespace bounce::vk {
@@ -28,12 +29,14 @@ namespace bounce::passes {
 struct RendererSettings {
   ShadowSettings shadows;
   std::string view = "Standard";  // OpenColorIO view
+  RadiosityOptions gi;             // used when the renderer is given a bake
 };
 
 struct FrameParams {
   camera::CameraPose camera;
   std::vector<scene::Light> lights;  // this frame's lights (may move)
   bool indirect = true;              // add the GI passes' indirect light
+  bool forceGi = false;              // run the GI passes even if the lights did not change (benchmarks)
   float exposureEV = 0.0f;
 };
 
@@ -44,7 +47,10 @@ struct FrameImages {
 
 class Renderer {
  public:
-  Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings = {});
+  // `scene` is what forward shading draws: with a bake, its render mesh (bake::renderSceneFor).
+  // Without a bake there is no GI (indirect light stays zero).
+  Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings = {},
+           const bake::Bake* bake = nullptr);
   ~Renderer();
 
   // Offscreen frame of `extent`; reads the display image back (and the HDR image if asked).
@@ -61,6 +67,9 @@ class Renderer {
   // Indirect irradiance per scene vertex (vec4, rgb), read by forward shading; the GI
   // passes (and tests) write it. Zero until then.
   vk::Buffer& indirectIrradiance() { return indirect_; }
+  // The GI passes, when the renderer was given a bake (else null).
+  RadiosityPasses* radiosity() { return gi_.get(); }
+  const RadiosityPasses* radiosity() const { return gi_.get(); }
 
  private:
   struct Built {
@@ -84,7 +93,8 @@ class Renderer {
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
   VkSemaphore acquired_ = VK_NULL_HANDLE;
-  std::optional<std::vector<scene::Light>> lastLights_;
+  std::unique_ptr<RadiosityPasses> gi_;
+  std::optional<std::vector<scene::Light>> lastLights_, giLights_;
   bool indirectImported_ = false;  // imported before: its last access was the forward pass
   fg::CompiledGraph plan_;
   std::string graphviz_;

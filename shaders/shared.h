@@ -71,6 +71,31 @@ struct DisplayPush {
   vec4 params;  // x: exposure scale (2^EV), y: output width, z: output height
 };
 
+// Radiosity GI (passes/radiosity.*). Patch data lives in the bake's patch order (Morton order
+// of the centres), which is also the order of the transport matrix's rows and columns.
+struct GiPatch {
+  vec4 albedo;    // rgb mean albedo
+  vec4 emission;  // rgb emitted radiosity (not counting analytic area lights)
+};
+
+struct GiSample {  // a light-injection point on a patch
+  vec4 position;
+  vec4 normal;
+};
+
+struct GiVertexWeights {  // up to 4 patches lighting a render vertex
+  uvec4 patches;
+  vec4 weights;
+};
+
+// counts: x = patches, y = samples per patch / block size / padded row length,
+//         z = first row of this dispatch, w = first block (compressed) of this dispatch
+// scale:  x = matrix global scale
+struct GiPush {
+  uvec4 counts;
+  vec4 scale;
+};
+
 #ifdef __cplusplus
 }  // namespace bounce::gpu
 #endif

@@ -1,0 +1,380 @@
+#include "passes/radiosity.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "engine/error.h"
+#include "engine/vk/context.h"
+#include "gi_bounce_comp.spv.h"
+#include "gi_gather_comp.spv.h"
+#include "gi_gather_dense_comp.spv.h"
+#include "gi_inject_comp.spv.h"
+#include "gi_spread_comp.spv.h"
+
+namespace bounce::passes {
+namespace {
+
+constexpr uint32_t kGroup = 64;
+constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+
+uint32_t groups(uint32_t n) { return (n + kGroup - 1) / kGroup; }
+
+template <class T>
+vk::Buffer storage(const vk::Context& ctx, const std::vector<T>& data, const char* name) {
+  vk::Buffer b(ctx, std::max<VkDeviceSize>(data.size() * sizeof(T), 16), kStorage, vk::MemoryUse::DeviceLocal, name);
+  b.upload(data.data(), data.size() * sizeof(T));
+  return b;
+}
+
+vk::Buffer zeroed(const vk::Context& ctx, VkDeviceSize bytes, const char* name) {
+  std::vector<uint8_t> zeros(bytes, 0);
+  return storage(ctx, zeros, name);
+}
+
+std::vector<vk::Binding> computeBindings(std::initializer_list<VkDescriptorType> types) {
+  std::vector<vk::Binding> b;
+  uint32_t i = 0;
+  for (VkDescriptorType t : types) b.push_back({i++, t, VK_SHADER_STAGE_COMPUTE_BIT});
+  return b;
+}
+
+void pushConstants(VkCommandBuffer cmd, const vk::Pipeline& p, const gpu::GiPush& push) {
+  vkCmdPushConstants(cmd, p.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
+}
+
+std::vector<glm::vec3> readVec4(const vk::Buffer& b, uint32_t n) {
+  std::vector<glm::vec4> v(n);
+  b.download(v.data(), VkDeviceSize(n) * sizeof(glm::vec4));
+  std::vector<glm::vec3> out(n);
+  for (uint32_t i = 0; i < n; ++i) out[i] = glm::vec3(v[i]);
+  return out;
+}
+
+}  // namespace
+
+RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake, uint32_t renderVertexCount,
+                                 const RadiosityOptions& options)
+    : ctx_(ctx), options_(options) {
+  const bake::PatchSet& ps = bake.patches;
+  n_ = uint32_t(ps.size());
+  if (n_ == 0) throw Error("radiosity: the bake has no patches");
+  if (ps.vertexWeights.size() != renderVertexCount)
+    throw Error("radiosity: the bake maps " + std::to_string(ps.vertexWeights.size()) +
+                " render vertices, the scene has " + std::to_string(renderVertexCount) + " (stale bake)");
+  if (ps.samplesPerPatch == 0 || ps.samples.size() != size_t(n_) * ps.samplesPerPatch)
+    throw Error("radiosity: the bake's light-injection samples do not match its patches");
+  vertices_ = renderVertexCount;
+  samplesPerPatch_ = ps.samplesPerPatch;
+  maxRange_ = std::min<VkDeviceSize>(ctx.properties().limits.maxStorageBufferRange, 1ull << 31);
+  padded_ = (n_ + 63) / 64 * 64;
+
+  // Patch data, samples and vertex weights.
+  std::vector<gpu::GiPatch> patches(n_);
+  for (uint32_t i = 0; i < n_; ++i)
+    patches[i] = {glm::vec4(ps.patches[i].albedo, 0), glm::vec4(ps.patches[i].emission, 0)};
+  patches_ = storage(ctx, patches, "gi patches");
+  std::vector<gpu::GiSample> samples(ps.samples.size());
+  for (size_t i = 0; i < samples.size(); ++i)
+    samples[i] = {glm::vec4(ps.samples[i].position, 1), glm::vec4(ps.samples[i].normal, 0)};
+  samples_ = storage(ctx, samples, "gi samples");
+  std::vector<gpu::GiVertexWeights> weights(vertices_);
+  for (uint32_t v = 0; v < vertices_; ++v) {
+    const bake::VertexPatchWeights& w = ps.vertexWeights[v];
+    for (int k = 0; k < 4; ++k) {
+      if (w.patch[k] >= n_) throw Error("radiosity: vertex " + std::to_string(v) + " names patch " +
+                                        std::to_string(w.patch[k]) + " of " + std::to_string(n_));
+      weights[v].patches[k] = w.patch[k];
+      weights[v].weights[k] = w.weight[k];
+    }
+  }
+  weights_ = storage(ctx, weights, "gi vertex weights");
+  uniforms_ = vk::Buffer(ctx, sizeof(gpu::FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
+                         vk::MemoryUse::HostVisible, "gi frame uniforms");
+
+  // The operator.
+  uint32_t rowsForB0 = padded_;
+  if (options_.method == GiMethod::MultiBounce) {
+    if (bake.params.compression != bake::Compression::None) {
+      const bake::CompressedMatrix& m = bake.matrix;
+      if (m.n != n_ || m.blockRowStart.size() != m.blockRows + 1 || m.blockData.size() != m.blockCount() * m.wordsPerBlock())
+        throw Error("radiosity: the bake's compressed matrix does not match its patches");
+      compressed_ = true;
+      blockSize_ = m.blockSize;
+      globalScale_ = m.globalScale;
+      blockRowStart_ = storage(ctx, m.blockRowStart, "gi matrix block rows");
+      blockColumn_ = storage(ctx, m.blockColumn, "gi matrix block columns");
+      blockData_ = storage(ctx, m.blockData, "gi matrix blocks");
+      rowsForB0 = std::max(rowsForB0, m.blockRows * m.blockSize);
+      // Chunks of whole block rows whose data fits one binding (offset aligned down).
+      const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 4);
+      const uint64_t W = m.wordsPerBlock();
+      uint32_t br = 0;
+      while (br < m.blockRows) {
+        const VkDeviceSize start = VkDeviceSize(m.blockRowStart[br]) * W * 4 / align * align;
+        uint32_t end = br + 1;
+        while (end < m.blockRows && VkDeviceSize(m.blockRowStart[end + 1]) * W * 4 - start <= maxRange_) ++end;
+        Chunk c;
+        c.firstRow = br * m.blockSize;
+        c.rows = std::min(end * m.blockSize, n_) - c.firstRow;
+        c.offset = start;
+        c.range = std::max<VkDeviceSize>(VkDeviceSize(m.blockRowStart[end]) * W * 4 - start, 4);
+        if (c.range > maxRange_) throw Error("radiosity: one block row of the matrix exceeds the device's binding size");
+        c.firstWord = uint32_t(start / 4);
+        chunks_.push_back(c);
+        br = end;
+      }
+      gather_ = vk::createComputePipeline(
+          ctx, spv_gi_gather_comp,
+          computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+          sizeof(gpu::GiPush), "gi gather");
+    } else {
+      const bake::DenseRGB& m = bake.dense;
+      if (m.n != n_) throw Error("radiosity: the bake's matrix does not match its patches");
+      for (int c = 0; c < 3; ++c) {
+        std::vector<float> rows(size_t(n_) * padded_, 0.0f);
+        for (uint32_t i = 0; i < n_; ++i)
+          std::memcpy(&rows[size_t(i) * padded_], &m.channel[c][size_t(i) * n_], n_ * sizeof(float));
+        dense_[c] = storage(ctx, rows, c == 0 ? "gi matrix r" : c == 1 ? "gi matrix g" : "gi matrix b");
+      }
+      chunks_ = rowChunks(padded_ * 4);
+      gatherDense_ = vk::createComputePipeline(
+          ctx, spv_gi_gather_dense_comp,
+          computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+          sizeof(gpu::GiPush), "gi gather dense");
+    }
+  } else {
+    if (options_.iterativeBounces < 1 || options_.iterativeBounces > bake::kMaxBounces)
+      throw Error("radiosity: iterative bounces " + std::to_string(options_.iterativeBounces) + " outside 1..16");
+    const bake::SparseMatrix& F = bake.formFactors;
+    if (F.rows != n_ || F.rowStart.size() != size_t(n_) + 1)
+      throw Error("radiosity: the bake's form factors do not match its patches");
+    std::vector<float> rows(size_t(n_) * padded_, 0.0f);
+    for (uint32_t i = 0; i < n_; ++i)
+      for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) rows[size_t(i) * padded_ + F.column[k]] = F.value[k];
+    dense_[0] = storage(ctx, rows, "gi form factors");
+    chunks_ = rowChunks(padded_ * 4);
+    for (int k = 0; k < 2; ++k) ping_[k] = zeroed(ctx, VkDeviceSize(padded_) * 16, k ? "gi bounce b" : "gi bounce a");
+    bounce_ = vk::createComputePipeline(
+        ctx, spv_gi_bounce_comp,
+        computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+        sizeof(gpu::GiPush), "gi bounce");
+  }
+  primary_ = zeroed(ctx, VkDeviceSize(rowsForB0) * 16, "gi primary radiosity");
+  irradiance_ = zeroed(ctx, VkDeviceSize(padded_) * 16, "gi patch irradiance");
+
+  inject_ = vk::createComputePipeline(
+      ctx, spv_gi_inject_comp,
+      computeBindings({VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                       VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+      sizeof(gpu::GiPush), "gi inject");
+  spread_ = vk::createComputePipeline(
+      ctx, spv_gi_spread_comp,
+      computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+      sizeof(gpu::GiPush), "gi spread");
+  shadowSampler_ = vk::createSampler(ctx, VK_FILTER_LINEAR, VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE, true);
+}
+
+RadiosityPasses::~RadiosityPasses() { vkDestroySampler(ctx_.device(), shadowSampler_, nullptr); }
+
+std::vector<RadiosityPasses::Chunk> RadiosityPasses::rowChunks(uint32_t rowBytes) const {
+  // Rows per binding: a multiple of 64 (offsets stay 256-byte aligned: rows are padded to 64).
+  const uint64_t fit = maxRange_ / rowBytes / 64 * 64;
+  if (fit == 0) throw Error("radiosity: one matrix row exceeds the device's storage binding size");
+  std::vector<Chunk> chunks;
+  for (uint32_t first = 0; first < n_; first += uint32_t(fit)) {
+    Chunk c;
+    c.firstRow = first;
+    c.rows = uint32_t(std::min<uint64_t>(fit, n_ - first));
+    c.offset = VkDeviceSize(first) * rowBytes;
+    c.range = VkDeviceSize(c.rows) * rowBytes;
+    chunks.push_back(c);
+  }
+  return chunks;
+}
+
+VkDeviceSize RadiosityPasses::bytes() const {
+  VkDeviceSize total = 0;
+  for (const vk::Buffer* b : {&uniforms_, &patches_, &samples_, &weights_, &primary_, &irradiance_, &ping_[0],
+                              &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &dense_[0], &dense_[1],
+                              &dense_[2]})
+    if (*b) total += b->size;
+  return total;
+}
+
+std::vector<glm::vec3> RadiosityPasses::readPrimary() const { return readVec4(primary_, n_); }
+std::vector<glm::vec3> RadiosityPasses::readIrradiance() const { return readVec4(irradiance_, n_); }
+
+fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameUniforms& frame,
+                                             const ShadowMapsOutput& shadows, fg::BufferHandle vertexIndirect) {
+  std::memcpy(uniforms_.mapped, &frame, sizeof(frame));
+  auto import = [&](const char* name, const vk::Buffer& b) { return graph.importBuffer(name, b.buffer, {b.size}); };
+  const fg::BufferHandle ubo = import("gi frame uniforms", uniforms_);
+  const fg::BufferHandle patches = import("gi patches", patches_);
+  const fg::BufferHandle samples = import("gi samples", samples_);
+  fg::BufferHandle b0 = import("gi primary radiosity", primary_);
+  fg::BufferHandle h = import("gi patch irradiance", irradiance_);
+
+  struct Inject {
+    fg::BufferHandle ubo, patches, samples, b0;
+    fg::ImageHandle cubes, maps;
+  };
+  const auto& inject = graph.addPass<Inject>(
+      "gi inject",
+      [&](fg::PassBuilder& b, Inject& d) {
+        d.ubo = b.read(ubo, fg::Access::UniformBuffer);
+        d.cubes = b.read(shadows.cubes, fg::Access::SampledCompute);
+        d.maps = b.read(shadows.maps, fg::Access::SampledCompute);
+        d.patches = b.read(patches, fg::Access::StorageReadCompute);
+        d.samples = b.read(samples, fg::Access::StorageReadCompute);
+        d.b0 = b.write(b0, fg::Access::StorageWriteCompute);
+      },
+      [this](const Inject& d, fg::PassContext& pc) {
+        vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, inject_.pipeline);
+        vk::DescriptorWrites()
+            .buffer(0, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, pc.buffer(d.ubo))
+            .image(1, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, pc.view(d.cubes),
+                   VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, shadowSampler_)
+            .image(2, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, pc.view(d.maps),
+                   VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, shadowSampler_)
+            .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.patches))
+            .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.samples))
+            .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
+            .push(ctx_, pc.cmd, inject_);
+        gpu::GiPush push{};
+        push.counts = glm::uvec4(n_, samplesPerPatch_, 0, 0);
+        pushConstants(pc.cmd, inject_, push);
+        vkCmdDispatch(pc.cmd, groups(n_), 1, 1);
+      });
+  b0 = inject.b0;
+
+  if (options_.method == GiMethod::MultiBounce)
+    addGather(graph, b0, h);
+  else
+    addBounces(graph, patches, b0, h);
+
+  const fg::BufferHandle weights = import("gi vertex weights", weights_);
+  struct Spread {
+    fg::BufferHandle weights, h, out;
+  };
+  const auto& spread = graph.addPass<Spread>(
+      "gi spread",
+      [&](fg::PassBuilder& b, Spread& d) {
+        d.weights = b.read(weights, fg::Access::StorageReadCompute);
+        d.h = b.read(h, fg::Access::StorageReadCompute);
+        d.out = b.write(vertexIndirect, fg::Access::StorageWriteCompute);
+      },
+      [this](const Spread& d, fg::PassContext& pc) {
+        vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, spread_.pipeline);
+        vk::DescriptorWrites()
+            .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.weights))
+            .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+            .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
+            .push(ctx_, pc.cmd, spread_);
+        gpu::GiPush push{};
+        push.counts = glm::uvec4(vertices_, 0, 0, 0);
+        pushConstants(pc.cmd, spread_, push);
+        vkCmdDispatch(pc.cmd, groups(vertices_), 1, 1);
+      });
+  return spread.out;
+}
+
+void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::BufferHandle& h) {
+  struct Gather {
+    fg::BufferHandle m[3], b0, h;
+  };
+  fg::BufferHandle m[3];
+  if (compressed_) {
+    m[0] = graph.importBuffer("gi matrix block rows", blockRowStart_.buffer, {blockRowStart_.size});
+    m[1] = graph.importBuffer("gi matrix block columns", blockColumn_.buffer, {blockColumn_.size});
+    m[2] = graph.importBuffer("gi matrix blocks", blockData_.buffer, {blockData_.size});
+  } else {
+    for (int c = 0; c < 3; ++c) m[c] = graph.importBuffer(c == 0 ? "gi matrix r" : c == 1 ? "gi matrix g" : "gi matrix b",
+                                                         dense_[c].buffer, {dense_[c].size});
+  }
+  const auto& gather = graph.addPass<Gather>(
+      "gi gather",
+      [&](fg::PassBuilder& b, Gather& d) {
+        for (int c = 0; c < 3; ++c) d.m[c] = b.read(m[c], fg::Access::StorageReadCompute);
+        d.b0 = b.read(b0, fg::Access::StorageReadCompute);
+        d.h = b.write(h, fg::Access::StorageWriteCompute);
+      },
+      [this](const Gather& d, fg::PassContext& pc) {
+        const vk::Pipeline& p = compressed_ ? gather_ : gatherDense_;
+        vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p.pipeline);
+        for (const Chunk& c : chunks_) {
+          vk::DescriptorWrites w;
+          if (compressed_) {
+            w.buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[0]))
+                .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[1]))
+                .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[2]), c.offset, c.range);
+          } else {
+            for (uint32_t k = 0; k < 3; ++k)
+              w.buffer(k, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[k]), c.offset, c.range);
+          }
+          w.buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
+              .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+              .push(ctx_, pc.cmd, p);
+          gpu::GiPush push{};
+          push.counts = compressed_ ? glm::uvec4(n_, blockSize_, c.firstRow, c.firstWord)
+                                    : glm::uvec4(n_, padded_, c.firstRow, 0);
+          push.scale = glm::vec4(globalScale_, 0, 0, 0);
+          pushConstants(pc.cmd, p, push);
+          vkCmdDispatch(pc.cmd, groups(c.rows), 1, 1);
+        }
+      });
+  h = gather.h;
+}
+
+void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle& b0,
+                                 fg::BufferHandle& h) {
+  const fg::BufferHandle F = graph.importBuffer("gi form factors", dense_[0].buffer, {dense_[0].size});
+  fg::BufferHandle ping[2] = {graph.importBuffer("gi bounce a", ping_[0].buffer, {ping_[0].size}),
+                              graph.importBuffer("gi bounce b", ping_[1].buffer, {ping_[1].size})};
+  fg::BufferHandle in = b0;
+  for (int k = 0; k < options_.iterativeBounces; ++k) {
+    struct Bounce {
+      fg::BufferHandle f, in, b0, patches, out, h;
+    };
+    fg::BufferHandle& out = ping[k & 1];
+    const auto& pass = graph.addPass<Bounce>(
+        "gi bounce " + std::to_string(k + 1),
+        [&](fg::PassBuilder& b, Bounce& d) {
+          d.f = b.read(F, fg::Access::StorageReadCompute);
+          d.in = b.read(in, fg::Access::StorageReadCompute);
+          d.b0 = b.read(b0, fg::Access::StorageReadCompute);
+          d.patches = b.read(patches, fg::Access::StorageReadCompute);
+          d.out = b.write(out, fg::Access::StorageWriteCompute);
+          d.h = b.write(h, fg::Access::StorageWriteCompute);
+        },
+        [this](const Bounce& d, fg::PassContext& pc) {
+          vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, bounce_.pipeline);
+          for (const Chunk& c : chunks_) {
+            vk::DescriptorWrites()
+                .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.f), c.offset, c.range)
+                .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.in))
+                .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
+                .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.patches))
+                .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
+                .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+                .push(ctx_, pc.cmd, bounce_);
+            gpu::GiPush push{};
+            push.counts = glm::uvec4(n_, padded_, c.firstRow, 0);
+            pushConstants(pc.cmd, bounce_, push);
+            vkCmdDispatch(pc.cmd, groups(c.rows), 1, 1);
+          }
+        });
+    out = pass.out;
+    h = pass.h;
+    in = out;
+  }
+}
+
+}  // namespace bounce::passes
