@@ -10,49 +10,16 @@
 
 #include "engine/scene/scene.h"
 #include "passes/renderer.h"
+#include "tests/support/direct_reference.h"
 #include "tests/support/vulkan_test.h"
 
 using namespace bounce;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-// Möller-Trumbore over the non-emissive triangles (emitters cast no shadows in bounce);
-// t in (tmin, tmax).
-bool hitsAny(const scene::Scene& s, glm::dvec3 o, glm::dvec3 d, double tmin, double tmax) {
-  for (const scene::Primitive& prim : s.primitives)
-  for (size_t i = prim.firstIndex; i < prim.firstIndex + prim.indexCount; i += 3) {
-    if (s.materials[prim.material].emissive != glm::vec3(0)) break;
-    const glm::dvec3 a = s.vertices[s.indices[i]].position, b = s.vertices[s.indices[i + 1]].position,
-                     c = s.vertices[s.indices[i + 2]].position;
-    const glm::dvec3 e1 = b - a, e2 = c - a, p = glm::cross(d, e2);
-    const double det = glm::dot(e1, p);
-    if (std::abs(det) < 1e-12) continue;
-    const glm::dvec3 tv = o - a;
-    const double u = glm::dot(tv, p) / det;
-    if (u < 0 || u > 1) continue;
-    const glm::dvec3 q = glm::cross(tv, e1);
-    const double v = glm::dot(d, q) / det;
-    if (v < 0 || u + v > 1) continue;
-    const double t = glm::dot(e2, q) / det;
-    if (t > tmin && t < tmax) return true;
-  }
-  return false;
-}
-
-// Irradiance at x from a unit-radiance Lambertian quad (Lambert's formula), receiver in front.
-double quadIrradiance(glm::dvec3 x, glm::dvec3 n, const scene::Light& l) {
-  const glm::dvec3 c = l.position, u = l.extentU, v = l.extentV;
-  const glm::dvec3 p[4] = {c - u - v, c + u - v, c + u + v, c - u + v};
-  double sum = 0;
-  for (int i = 0; i < 4; ++i) {
-    const glm::dvec3 a = glm::normalize(p[i] - x), b = glm::normalize(p[(i + 1) % 4] - x);
-    const glm::dvec3 axb = glm::cross(a, b);
-    sum += std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0)) * glm::dot(n, glm::normalize(axb));
-  }
-  return std::max(0.0, 0.5 * std::abs(sum));  // every sample below sees the whole quad
-}
+using test::hitsAny;
+using test::kPi;
+using test::quadIrradiance;
 
 struct Surface {
   const char* name;

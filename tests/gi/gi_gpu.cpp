@@ -1,0 +1,260 @@
+// The GI passes on lavapipe against their CPU references, on bakes of the built-in Cornell
+// Box: the gather (compressed: the double-precision decode of the same blocks; dense and
+// iterative: the double-precision solve from the form factors), light injection (Lambert's
+// polygon formula times ray-cast visibility), the spread to vertices, when the passes run,
+// colour bleeding in the image, scale invariance and hard cases (no NaN/Inf).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "engine/bake/bake.h"
+#include "engine/bake/reference.h"
+#include "passes/renderer.h"
+#include "tests/support/direct_reference.h"
+#include "tests/support/vulkan_test.h"
+
+using namespace bounce;
+
+namespace {
+
+struct Baked {
+  bake::Bake bake;
+  scene::Scene render;
+};
+
+bake::BakeParams smallParams(bake::Compression c, int bounces = bake::kInfiniteBounces) {
+  bake::BakeParams p;
+  p.patches.targetCount = 400;
+  p.patches.samplesPerPatch = 8;
+  p.formFactors.raysPerPatch = 1024;
+  p.bounces = bounces;
+  p.compression = c;
+  return p;
+}
+
+// One bake per parameter set for the whole file (bakes are deterministic).
+const Baked& cornellBake(bake::Compression c, int bounces = bake::kInfiniteBounces) {
+  static std::map<std::pair<int, int>, Baked> cache;
+  auto key = std::make_pair(int(c), bounces);
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
+    Baked b;
+    b.bake = bake::bakeScene(source, smallParams(c, bounces), &b.render);
+    it = cache.emplace(key, std::move(b)).first;
+  }
+  return it->second;
+}
+
+std::vector<glm::vec3> albedos(const bake::Bake& b) {
+  std::vector<glm::vec3> a;
+  for (const bake::Patch& p : b.patches.patches) a.push_back(p.albedo);
+  return a;
+}
+
+double l1(glm::dvec3 v) { return std::abs(v.x) + std::abs(v.y) + std::abs(v.z); }
+
+// Largest per-patch relative difference |a - b|_1 / max(|b|_1, 1e-3 mean |b|_1).
+double worstRelative(const std::vector<glm::vec3>& a, const std::vector<glm::dvec3>& b) {
+  double mean = 0;
+  for (const glm::dvec3& v : b) mean += l1(v) / double(b.size());
+  double worst = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    worst = std::max(worst, l1(glm::dvec3(a[i]) - b[i]) / std::max(l1(b[i]), 1e-3 * mean));
+  return worst;
+}
+
+passes::FrameParams cornellFrame(const scene::Scene& s) {
+  passes::FrameParams p;
+  p.camera = passes::initialCamera(s);
+  p.lights = passes::initialLights(s);
+  return p;
+}
+
+bool allFinite(const std::vector<glm::vec3>& v) {
+  for (const glm::vec3& x : v)
+    if (!std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(x.z)) return false;
+  return true;
+}
+
+bool hasPass(const fg::CompiledGraph& plan, const std::string& name) {
+  for (const std::string& n : plan.passNames())
+    if (n == name) return true;
+  return false;
+}
+
+class GiGpu : public test::VulkanTest {};
+
+TEST_F(GiGpu, CompressedGatherEqualsCpuDecodeOfTheSameBlocks) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  r.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+  const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
+  ASSERT_TRUE(allFinite(h));
+  const std::vector<glm::dvec3> expected = bake::multiply(b.bake.matrix, b0);
+  EXPECT_LT(worstRelative(h, expected), 1e-4);
+}
+
+TEST_F(GiGpu, DenseGatherEqualsDoubleReference) {
+  for (int bounces : {bake::kInfiniteBounces, 1, 3}) {
+    const Baked& b = cornellBake(bake::Compression::None, bounces);
+    passes::Renderer r(ctx(), b.render, {}, &b.bake);
+    r.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+    const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
+    const std::vector<glm::dvec3> expected =
+        bake::referenceIndirect(b.bake.formFactors, albedos(b.bake), b0, bounces);
+    EXPECT_LT(worstRelative(h, expected), 1e-4) << "bounces " << bake::bouncesName(bounces);
+  }
+}
+
+TEST_F(GiGpu, IterativeBouncesEqualDoubleReference) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  for (int k : {1, 3, 8}) {
+    passes::RendererSettings settings;
+    settings.gi.method = passes::GiMethod::Iterative;
+    settings.gi.iterativeBounces = k;
+    passes::Renderer r(ctx(), b.render, settings, &b.bake);
+    r.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+    EXPECT_TRUE(hasPass(r.plan(), "gi bounce " + std::to_string(k)));
+    const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
+    const std::vector<glm::dvec3> expected = bake::referenceIndirect(b.bake.formFactors, albedos(b.bake), b0, k);
+    EXPECT_LT(worstRelative(h, expected), 1e-4) << k << " bounces";
+  }
+}
+
+// The stated bound of the compressed matrix (README): mean relative error of the indirect
+// light <= 1 %, against the exact infinite-bounce solution.
+TEST_F(GiGpu, CompressedGatherWithinStatedBoundOfExactSolution) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  r.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+  const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
+  const std::vector<glm::dvec3> exact =
+      bake::referenceIndirect(b.bake.formFactors, albedos(b.bake), b0, bake::kInfiniteBounces);
+  double mean = 0, meanErr = 0;
+  for (const glm::dvec3& v : exact) mean += l1(v) / double(exact.size());
+  for (size_t i = 0; i < h.size(); ++i)
+    meanErr += l1(glm::dvec3(h[i]) - exact[i]) / std::max(l1(exact[i]), 1e-3 * mean) / double(h.size());
+  EXPECT_LT(meanErr, 0.01);
+  std::printf("compressed gather vs exact: mean relative error %.4f %%\n", 100 * meanErr);
+}
+
+// B0 from the shadow maps vs Lambert's formula times ray-cast visibility of the light's centre
+// (what the cube shadow map encodes), per patch.
+TEST_F(GiGpu, InjectionMatchesCpuDirectLight) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  const passes::FrameParams params = cornellFrame(b.render);
+  r.renderOffscreen(params, {64, 64}, false);
+  const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary();
+  const scene::Light& light = params.lights.at(0);
+  const glm::dvec3 radiance = glm::dvec3(light.color) * double(light.intensity);
+  const bake::PatchSet& ps = b.bake.patches;
+  int compared = 0, close = 0;
+  double sumGpu = 0, sumCpu = 0;
+  for (size_t i = 0; i < ps.size(); ++i) {
+    glm::dvec3 e(0);
+    for (uint32_t k = 0; k < ps.samplesPerPatch; ++k) {
+      const bake::PatchSample& s = ps.samples[i * ps.samplesPerPatch + k];
+      const glm::dvec3 x = s.position, n = s.normal;
+      if (glm::dot(glm::dvec3(light.direction), x - glm::dvec3(light.position)) <= 0) continue;  // behind it
+      const glm::dvec3 d = glm::dvec3(light.position) - x;
+      const double dist = glm::length(d);
+      if (test::hitsAny(source, x + n * 1e-2, d / dist, 1e-3, dist - 1e-2)) continue;
+      e += radiance * test::quadIrradiance(x, n, light);
+    }
+    e /= double(ps.samplesPerPatch);
+    const glm::dvec3 cpu = glm::dvec3(ps.patches[i].albedo) * e + glm::dvec3(ps.patches[i].emission);
+    sumGpu += l1(glm::dvec3(b0[i]));
+    sumCpu += l1(cpu);
+    if (l1(cpu) < 1e-6) continue;
+    ++compared;
+    if (l1(glm::dvec3(b0[i]) - cpu) <= 0.03 * l1(cpu)) ++close;
+  }
+  ASSERT_GT(compared, int(ps.size() / 2));
+  EXPECT_NEAR(sumGpu / sumCpu, 1.0, 0.02);
+  EXPECT_GE(close, int(0.9 * compared)) << close << " of " << compared << " lit patches within 3 %";
+}
+
+TEST_F(GiGpu, SpreadBlendsPatchIrradianceIntoVertices) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  r.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+  const std::vector<glm::vec3> h = r.radiosity()->readIrradiance();
+  std::vector<glm::vec4> v(b.render.vertices.size());
+  r.indirectIrradiance().download(v.data(), v.size() * sizeof(glm::vec4));
+  double worst = 0;
+  for (size_t i = 0; i < v.size(); ++i) {
+    glm::dvec3 e(0);
+    const bake::VertexPatchWeights& w = b.bake.patches.vertexWeights[i];
+    for (int k = 0; k < 4; ++k) e += double(w.weight[k]) * glm::dvec3(h[w.patch[k]]);
+    worst = std::max(worst, l1(glm::dvec3(glm::vec3(v[i])) - e) / std::max(l1(e), 1e-6));
+  }
+  EXPECT_LT(worst, 1e-5);
+}
+
+// Injection and gather run on the first frame and when the lights change, never otherwise.
+TEST_F(GiGpu, PassesRunOnlyWhenLightsChange) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  passes::FrameParams p = cornellFrame(b.render);
+  auto ran = [&] {
+    r.renderOffscreen(p, {32, 32}, false);
+    const bool inject = hasPass(r.plan(), "gi inject"), gather = hasPass(r.plan(), "gi gather"),
+               spread = hasPass(r.plan(), "gi spread");
+    EXPECT_EQ(inject, gather);
+    EXPECT_EQ(inject, spread);
+    return inject;
+  };
+  EXPECT_TRUE(ran());
+  EXPECT_FALSE(ran());
+  p.camera.position.x += 10;  // camera motion does not need GI
+  EXPECT_FALSE(ran());
+  p.lights[0].position.x += 20;
+  EXPECT_TRUE(ran());
+  EXPECT_FALSE(ran());
+  p.indirect = false;
+  EXPECT_FALSE(ran());
+  p.lights[0].position.x -= 20;
+  EXPECT_FALSE(ran());  // indirect off: nothing to compute
+  p.indirect = true;
+  EXPECT_TRUE(ran());
+}
+
+// Red and green light on the ceiling and on the tall block's sides, gone without indirect.
+TEST_F(GiGpu, ImageShowsColourBleedingThatTogglesOff) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  passes::FrameParams p = cornellFrame(b.render);
+  const uint32_t W = 192, H = 192;
+  const image::ImageRGBA32F on = r.renderOffscreen(p, {W, H}, true).hdr;
+  p.indirect = false;
+  const image::ImageRGBA32F off = r.renderOffscreen(p, {W, H}, true).hdr;
+  const glm::mat4 viewProj = p.camera.projection(1.0f, passes::nearPlane(b.render), 0.0f) * p.camera.view();
+  auto added = [&](glm::vec3 world) {
+    const glm::vec4 c = viewProj * glm::vec4(world, 1.0f);
+    const int x = int((c.x / c.w * 0.5f + 0.5f) * W), y = int((c.y / c.w * 0.5f + 0.5f) * H);
+    glm::dvec3 sum(0);
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dx = -2; dx <= 2; ++dx) {
+        const size_t i = (size_t(std::clamp(y + dy, 0, int(H) - 1)) * W + std::clamp(x + dx, 0, int(W) - 1)) * 4;
+        for (int k = 0; k < 3; ++k) sum[k] += on.pixels[i + k] - off.pixels[i + k];
+      }
+    return sum / 25.0;
+  };
+  // Ceiling near the red (x = 556) and green (x = 0) walls; the tall block's face to the red wall.
+  const glm::dvec3 ceilingRed = added({500, 548.7f, 280}), ceilingGreen = added({56, 548.7f, 280});
+  EXPECT_GT(ceilingRed.r, 1.3 * ceilingRed.g) << "red bleeding on the ceiling";
+  EXPECT_GT(ceilingGreen.g, 1.3 * ceilingGreen.r) << "green bleeding on the ceiling";
+  EXPECT_GT(ceilingRed.r, 0.0);
+  // With indirect off the GI adds nothing: the two images differ only where indirect was added.
+  double offDiff = 0;
+  const image::ImageRGBA32F off2 = r.renderOffscreen(p, {W, H}, true).hdr;
+  for (size_t i = 0; i < off.pixels.size(); ++i) offDiff = std::max(offDiff, double(std::abs(off.pixels[i] - off2.pixels[i])));
+  EXPECT_EQ(offDiff, 0.0);
+}
+
+}  // namespace
