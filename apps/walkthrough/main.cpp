@@ -4,11 +4,14 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
 
 #include "apps/walkthrough/options.h"
+#include "engine/bake/bake.h"
 #include "engine/camera/camera_path_file.h"
 #include "engine/camera/fly_camera.h"
 #include "engine/error.h"
@@ -25,6 +28,38 @@ namespace {
 
 std::atomic<bool> g_interrupted{false};
 void onSignal(int) { g_interrupted = true; }
+
+int g_lightStep = 0;  // window keys L / Shift+L
+
+// The bake's progress on stderr (one line, redrawn), cancelled by Ctrl-C.
+bake::Progress bakeProgress() {
+  bake::Progress p;
+  p.cancel = &g_interrupted;
+  p.report = [](const std::string& stage, double f) {
+    static std::string last;
+    static int lastPercent = -1;
+    const int percent = int(f * 100.0);
+    if (stage == last && percent == lastPercent) return;
+    last = stage;
+    lastPercent = percent;
+    std::fprintf(stderr, "\rbake: %-14s %3d%%", stage.c_str(), percent);
+  };
+  return p;
+}
+
+// The lights moved `step` steps (window keys): point, spot and area lights along x by 5 % of
+// the scene's diagonal per step, directional lights turned 10 degrees about the vertical.
+std::vector<scene::Light> movedLights(std::vector<scene::Light> lights, int step, const scene::Bounds& bounds) {
+  for (scene::Light& l : lights) {
+    if (l.type == scene::LightType::Directional) {
+      const float a = glm::radians(10.0f * float(step)), c = std::cos(a), s = std::sin(a);
+      l.direction = glm::vec3(c * l.direction.x + s * l.direction.z, l.direction.y, -s * l.direction.x + c * l.direction.z);
+    } else {
+      l.position.x += 0.05f * bounds.diagonal() * float(step);
+    }
+  }
+  return lights;
+}
 
 double nowMs() {
   using namespace std::chrono;
@@ -69,6 +104,7 @@ int run(const walkthrough::Options& o) {
   std::printf("scene %s: %zu triangles, %zu materials, %zu lights (%.0f ms)\n", scenePath.string().c_str(),
               scene.triangleCount(), scene.materials.size(), scene.lights.size(), nowMs() - loadStart);
 
+  std::signal(SIGINT, onSignal);
   std::unique_ptr<camera::CameraPath> path;
   if (!o.cameraPath.empty()) path = std::make_unique<camera::CameraPath>(camera::loadCameraPath(o.cameraPath));
 
@@ -91,7 +127,30 @@ int run(const walkthrough::Options& o) {
   passes::RendererSettings settings;
   settings.view = o.view;
   settings.shadows = {o.shadowCubeSize, o.shadowMapSize};
-  passes::Renderer renderer(ctx, scene, settings);
+  settings.gi.method = o.gi == "iterative" ? passes::GiMethod::Iterative : passes::GiMethod::MultiBounce;
+  settings.gi.iterativeBounces = o.iterativeBounces;
+  std::optional<bake::Bake> baked;
+  scene::Scene renderScene;
+  if (o.gi != "off") {
+    bake::BakeParams bp;
+    bp.patches.targetCount = o.patches;
+    bp.patches.patchSize = o.patchSize;
+    bp.formFactors.raysPerPatch = o.rays;
+    bp.formFactors.jobs = o.jobs;
+    bp.bounces = o.bounces;
+    bp.compression = bake::parseCompression(o.compression);
+    const std::filesystem::path file =
+        o.bakeFile.empty() ? std::filesystem::path("bake") / (scenePath.stem().string() + ".bounce-bake") : o.bakeFile;
+    const double bakeStart = nowMs();
+    baked = bake::loadOrBake(file, scene, bp, &renderScene, bakeProgress(), nullptr, o.rebake);
+    std::fprintf(stderr, "\n");
+    std::printf("gi: %zu patches, %s, %.0f ms to load or bake\n", baked->patches.size(),
+                o.gi == "iterative" ? ("iterative, " + std::to_string(o.iterativeBounces) + " bounces per frame").c_str()
+                                    : ("multi-bounce matrix, " + bake::bouncesName(bp.bounces) + " bounces, " +
+                                       o.compression).c_str(),
+                nowMs() - bakeStart);
+  }
+  passes::Renderer renderer(ctx, baked ? renderScene : scene, settings, baked ? &*baked : nullptr);
   if (!renderer.timestampsSupported()) std::fprintf(stderr, "warning: this queue has no GPU timestamps\n");
 
   passes::FrameParams params;
@@ -100,7 +159,6 @@ int run(const walkthrough::Options& o) {
   params.exposureEV = o.exposure;
   const std::vector<scene::Light> baseLights = passes::initialLights(scene);
   profile::Profiler profiler;
-  std::signal(SIGINT, onSignal);
 
   passes::FrameImages images;
   uint64_t frame = 0;
@@ -131,11 +189,12 @@ int run(const walkthrough::Options& o) {
     double lastTime = glfwGetTime(), lastX = 0, lastY = 0, titleTime = 0;
     bool looking = false;
     glfwSetWindowUserPointer(window->handle(), &params);
-    glfwSetKeyCallback(window->handle(), [](GLFWwindow* w, int key, int, int action, int) {
+    glfwSetKeyCallback(window->handle(), [](GLFWwindow* w, int key, int, int action, int mods) {
       auto* p = static_cast<passes::FrameParams*>(glfwGetWindowUserPointer(w));
       if (action != GLFW_PRESS) return;
       if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(w, GLFW_TRUE);
       if (key == GLFW_KEY_I) p->indirect = !p->indirect;
+      if (key == GLFW_KEY_L) g_lightStep += (mods & GLFW_MOD_SHIFT) ? -1 : 1;
       if (key == GLFW_KEY_EQUAL || key == GLFW_KEY_KP_ADD) p->exposureEV += 0.5f;
       if (key == GLFW_KEY_MINUS || key == GLFW_KEY_KP_SUBTRACT) p->exposureEV -= 0.5f;
     });
@@ -178,7 +237,7 @@ int run(const walkthrough::Options& o) {
         lastY = y;
         fly.update(dt, in);
         params.camera = fly.pose();
-        params.lights = baseLights;
+        params.lights = movedLights(baseLights, g_lightStep, scene.bounds);
       }
       const double cpuStart = nowMs();
       if (!renderer.renderToSwapchain(params, swapchain)) swapchain.recreate();
@@ -222,6 +281,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     return run(o);
+  } catch (const bake::Cancelled&) {
+    std::fprintf(stderr, "\nwalkthrough: interrupted while baking: no bake written (an existing file is untouched)\n");
+    return 130;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "walkthrough: error: %s\n", e.what());
     return 1;

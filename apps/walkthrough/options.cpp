@@ -38,6 +38,18 @@ usage: walkthrough [options]
   --view NAME          OpenColorIO view: Standard, ACES or Raw (default Standard)
   --no-indirect        start with indirect light off (key I toggles it in a window)
   --shadow-size C,M    shadow cube face and 2D map sizes (default 1024,2048)
+  --gi MODE            indirect light: multibounce (default; one gather with the baked
+                       multi-bounce matrix), iterative (classic: K products with F per
+                       frame), off (no bake, no GI passes)
+  --bake FILE          bake file (default bake/<scene name>.bounce-bake); made when missing,
+                       stale or corrupt, reused otherwise
+  --rebake             bake even if the file is valid
+  --patches N          target patch count (default 1024)   --patch-size S  patch size instead
+  --rays N             form-factor rays per patch (default 1024)
+  --bounces K|inf      bounces in the matrix, 1..16 or inf (default inf)
+  --compression C      matrix storage: block16 (default), block8 or none (dense fp32)
+  --iterative-bounces K  bounces per frame of --gi iterative (default 3)
+  --jobs N             bake threads (default: all cores)
   --device N           Vulkan device index (see --list-devices); default: prefer a discrete GPU
   --list-devices       list Vulkan devices and exit
   --validation         enable the Vulkan validation layer (messages go to stderr; the
@@ -45,7 +57,7 @@ usage: walkthrough [options]
   --help               this text
 
 window keys: W A S D move, Q E down/up, Shift faster, right mouse button + drag to look,
-             I toggle indirect light, + / - exposure, Esc quit
+             I toggle indirect light, L / Shift+L move the lights, + / - exposure, Esc quit
 )";
 }
 
@@ -88,6 +100,24 @@ Options parseOptions(const std::vector<std::string>& args) {
     else if (a == "--validation") o.validation = true;
     else if (a == "--no-validation") o.validation = false;
     else if (a == "--test-window-events") o.testWindowEvents = true;
+    else if (a == "--gi") {
+      o.gi = value();
+      if (o.gi != "multibounce" && o.gi != "iterative" && o.gi != "off")
+        throw Error("--gi " + o.gi + ": use multibounce, iterative or off");
+    } else if (a == "--bake") o.bakeFile = value();
+    else if (a == "--rebake") o.rebake = true;
+    else if (a == "--patches") o.patches = number<uint32_t>(a, value(), 1, 1000000);
+    else if (a == "--patch-size") o.patchSize = number<float>(a, value(), 1e-30f, 1e30f);
+    else if (a == "--rays") o.rays = number<uint32_t>(a, value(), 16, 1u << 20);
+    else if (a == "--bounces") {
+      const std::string& v = value();
+      o.bounces = v == "inf" ? -1 : number<int>(a, v, 1, 16);
+    } else if (a == "--compression") {
+      o.compression = value();
+      if (o.compression != "none" && o.compression != "block8" && o.compression != "block16")
+        throw Error("--compression " + o.compression + ": use block16, block8 or none");
+    } else if (a == "--iterative-bounces") o.iterativeBounces = number<int>(a, value(), 1, 16);
+    else if (a == "--jobs") o.jobs = number<unsigned>(a, value(), 1, 1024);
     else throw Error("unknown option " + a + " (see --help)");
   }
   return o;

@@ -28,6 +28,17 @@ struct Options {
   std::string view = "Standard";
   bool indirect = true;
   uint32_t shadowCubeSize = 1024, shadowMapSize = 2048;
+  // Radiosity GI (issue 3): method, bake file and bake parameters.
+  std::string gi = "multibounce";    // multibounce | iterative | off
+  std::filesystem::path bakeFile;    // default: bake/<scene file stem>.bounce-bake
+  bool rebake = false;
+  uint32_t patches = 1024;           // target patch count (when patchSize is 0)
+  float patchSize = 0;               // scene units
+  uint32_t rays = 1024;              // form-factor rays per patch
+  int bounces = -1;                  // -1: infinite
+  std::string compression = "block16";
+  int iterativeBounces = 3;          // --gi iterative: products with F per frame
+  unsigned jobs = 0;                 // bake threads (0: all cores)
   bool help = false;
   bool testWindowEvents = false;     // tests: resize at frame 3, minimise + restore at 6-7
 };
