@@ -1,1 +1,2 @@
 add_subdirectory(walkthrough)
+add_subdirectory(bench)

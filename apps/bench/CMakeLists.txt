@@ -1,0 +1,8 @@
+add_executable(bench main.cpp)
+target_link_libraries(bench PRIVATE bounce_passes bounce_engine)
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  OUTPUT_VARIABLE BOUNCE_GIT_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT BOUNCE_GIT_VERSION)
+  set(BOUNCE_GIT_VERSION ${PROJECT_VERSION})
+endif()
+target_compile_definitions(bench PRIVATE BOUNCE_VERSION="${BOUNCE_GIT_VERSION}")
