@@ -1,2 +1,5 @@
 add_subdirectory(walkthrough)
 add_subdirectory(bench)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reference/CMakeLists.txt)
+  add_subdirectory(reference)
+endif()

@@ -21,10 +21,12 @@ bounce_engine_module(colour bounce_engine_vk PkgConfig::OCIO)
 bounce_engine_module(profile glm::glm)
 bounce_engine_module(camera glm::glm)
 bounce_engine_module(render bounce_engine_vk bounce_engine_scene)
+bounce_engine_module(metrics glm::glm bounce_engine_image)
+bounce_engine_module(pathtrace bounce_engine_scene bounce_engine_camera bounce_engine_image embree TBB::tbb)
 bounce_engine_module(bake bounce_engine_scene embree TBB::tbb bounce_opensubdiv
   PkgConfig::OPENBLAS PkgConfig::LAPACKE)
 
 add_library(bounce_engine INTERFACE)
 target_link_libraries(bounce_engine INTERFACE
   bounce_engine_vk bounce_engine_image bounce_engine_scene bounce_engine_colour
-  bounce_engine_profile bounce_engine_camera bounce_engine_render bounce_engine_bake bounce_framegraph Threads::Threads)
+  bounce_engine_profile bounce_engine_camera bounce_engine_render bounce_engine_bake bounce_engine_metrics bounce_engine_pathtrace bounce_framegraph Threads::Threads)
