@@ -1,5 +1,6 @@
 add_subdirectory(walkthrough)
 add_subdirectory(bench)
+add_subdirectory(bake)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reference/CMakeLists.txt)
   add_subdirectory(reference)
 endif()

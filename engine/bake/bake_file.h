@@ -6,6 +6,26 @@
 //           each with its element count
 // Written to a temporary file and renamed, so an interrupted write never leaves a broken
 // file. Reading checks everything; a file that does not fit is reported, never trusted.
+//
+// Header layout (byte offsets). The first 24 bytes keep their meaning in every version, so
+// any build can tell a damaged header (Corrupt) from one of another version (Stale):
+//    0  char[8] "BOUNCEBK"
+//    8  u32     format version (kBakeFileVersion)
+//   12  u32     header bytes (kBakeHeaderBytes in version 1)
+//   16  u64     bakeChecksum() of the header bytes with this field read as zero
+//   -- version 1 --
+//   24  u64     scene hash
+//   32  f32     PatchOptions::patchSize      36  u32  PatchOptions::targetCount
+//   40  u32     PatchOptions::samplesPerPatch
+//   44  u32     FormFactorOptions::raysPerPatch  48  u32  FormFactorOptions::seed
+//   52  i32     bounces (kInfiniteBounces = -1)  56  u32  compression (0 none, 1 block8, 2 block16)
+//   60  u32     0
+//   64  u64     payload bytes (the file is exactly header + payload bytes)
+//   72  u64     bakeChecksum() of the payload
+// Payload: every array is a u64 element count followed by its elements; the order is that
+// of the Bake's fields (see bake_file.cpp, writePayload()).
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -15,8 +35,12 @@
 namespace bounce::bake {
 
 constexpr uint32_t kBakeFileVersion = 1;
+constexpr uint32_t kBakeHeaderBytes = 80;
+constexpr size_t kBakeHeaderChecksumOffset = 16;
+constexpr size_t kBakePayloadChecksumOffset = 72;
 
-// Throws bounce::Error naming the path on I/O failure.
+// Throws bounce::Error naming the path on I/O failure (and leaves neither the file nor its
+// temporary behind; an existing file at `path` is replaced only by a complete new one).
 void writeBakeFile(const std::filesystem::path& path, const Bake& bake);
 
 enum class BakeFileState { Ok, Missing, Corrupt, Stale };
@@ -28,8 +52,14 @@ struct BakeFileResult {
 };
 
 // Reads a bake made for this scene hash and these parameters (jobs ignored). Never throws for
-// bad content: Missing, Corrupt (magic, version of another build, truncation, checksum,
-// inconsistent sizes) or Stale (another scene or other parameters) with a message.
+// bad content: Missing, Corrupt (magic, truncation, checksum, inconsistent sizes or values)
+// or Stale (another format version, another scene or other parameters) with a message.
+// Messages: "<path>: not found", "<path>: corrupt (<problem>)", "<path>: stale (<what differs>)".
 BakeFileResult readBakeFile(const std::filesystem::path& path, uint64_t sceneHash, const BakeParams& params);
+
+// The file's 64-bit checksum: four interleaved FNV-1a-style lanes over 8-byte little-endian
+// words (bijective per word, so any change of one word changes it), a byte-wise tail, the
+// length, and a final mix. About memory speed (a 200 MB matrix adds a few tens of ms).
+uint64_t bakeChecksum(const void* data, size_t bytes);
 
 }  // namespace bounce::bake

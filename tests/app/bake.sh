@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# The bake command end to end on the Cornell Box: a tiny bake writes the default file with a
+# summary; a rerun reuses it; other parameters, a damaged and a truncated file are rebaked
+# with the reason; Ctrl-C writes nothing; bad input exits 2 with a clear message.
+# usage: bake.sh <bake executable> <output folder>
+set -euo pipefail
+exe=$(realpath "$1") out=$2
+rm -rf "$out"; mkdir -p "$out"; cd "$out"
+fail() { echo "FAIL: $*"; exit 1; }
+file=bake/cornell-box.bounce-bake
+tiny=(--patches 200 --rays 128)
+
+# 1. A fresh bake: summary and file.
+"$exe" "${tiny[@]}" > log1.txt 2> err1.txt || fail "first bake exited $?: $(cat err1.txt)"
+cat log1.txt
+grep -q "^$file: not found, baking$" log1.txt || fail "no 'not found, baking' line"
+for line in "^scene " "^patches " "^render mesh " "^form factors " "^row sums " "^reciprocity " "^matrix " \
+            "^stages " "^wrote $file "; do
+  grep -q "$line" log1.txt || fail "summary lacks '$line'"
+done
+patches=$(sed -nE 's/^patches +([0-9]+) .*/\1/p' log1.txt)
+[ "$patches" -ge 120 ] && [ "$patches" -le 300 ] || fail "$patches patches for a target of 200"
+grep -qE "^stages .*patches [0-9.]+ s, form factors [0-9.]+ s, transport [0-9.]+ s, compression [0-9.]+ s" log1.txt \
+  || fail "stage times missing"
+grep -qE "stored block16 .*[0-9.]+x smaller" log1.txt || fail "no matrix size ratio"
+grep -q "form factors: " err1.txt || fail "no progress lines on stderr: $(cat err1.txt)"
+[ "$(head -c 8 $file)" = BOUNCEBK ] || fail "$file does not start with the magic"
+cp $file first.bounce-bake
+
+# 2. The same scene and parameters: reused, the file untouched.
+"$exe" "${tiny[@]}" > log2.txt 2>&1 || fail "rerun exited $?"
+grep -q "^$file: reused" log2.txt || fail "rerun did not reuse: $(cat log2.txt)"
+grep -q "^wrote" log2.txt && fail "rerun wrote the file again"
+cmp -s $file first.bounce-bake || fail "rerun changed the file"
+grep -q "^row sums " log2.txt || fail "no summary for a reused bake"
+
+# 3. Other parameters: stale, with what differs.
+cp first.bounce-bake other.bounce-bake
+"$exe" --patches 200 --rays 64 --out other.bounce-bake > log3.txt 2>&1 || fail "stale rebake exited $?"
+grep -q "^other.bounce-bake: stale (made for 128 rays per patch, 64 asked), rebaking$" log3.txt \
+  || fail "no stale message: $(cat log3.txt)"
+grep -q "^wrote other.bounce-bake" log3.txt || fail "stale file not rebaked"
+
+# 4. A damaged byte in the payload: corrupt (checksum), rebaked; then reused again.
+size=$(stat -c %s $file)
+printf '\xa5' | dd of=$file bs=1 seek=$((size / 2)) conv=notrunc status=none
+"$exe" "${tiny[@]}" > log4.txt 2>&1 || fail "corrupt rebake exited $?"
+grep -q "^$file: corrupt (payload checksum mismatch.*), rebaking$" log4.txt || fail "no corrupt message: $(cat log4.txt)"
+grep -q "^wrote $file" log4.txt || fail "corrupt file not rebaked"
+"$exe" "${tiny[@]}" > log5.txt 2>&1 || fail "rerun after rebake exited $?"
+grep -q "^$file: reused" log5.txt || fail "the rebaked file is not reused"
+
+# 5. Truncated inside the header.
+truncate -s 50 $file
+"$exe" "${tiny[@]}" > log6.txt 2>&1 || fail "truncated rebake exited $?"
+grep -q "^$file: corrupt (truncated inside the header (50 of 80 bytes)), rebaking$" log6.txt \
+  || fail "no truncation message: $(cat log6.txt)"
+[ "$(stat -c %s $file)" -gt 80 ] || fail "truncated file not rebaked"
+
+# 6. --force bakes a valid file again.
+"$exe" "${tiny[@]}" --force > log7.txt 2>&1 || fail "--force exited $?"
+grep -q "^$file: --force, baking$" log7.txt && grep -q "^wrote $file" log7.txt || fail "--force did not bake"
+
+# 7. Ctrl-C while baking: exit 130, nothing written.
+"$exe" --patches 3000 --rays 4096 --out interrupted.bounce-bake > log8.txt 2> err8.txt &
+pid=$!
+for _ in $(seq 1 300); do grep -q "%" err8.txt 2>/dev/null && break; sleep 0.1; done
+kill -INT $pid
+rc=0; wait $pid || rc=$?
+[ $rc -eq 130 ] || fail "interrupted bake exited $rc, not 130: $(cat err8.txt)"
+grep -q "^interrupted: no bake written (an existing file is untouched)$" err8.txt || fail "no interrupt message"
+[ ! -e interrupted.bounce-bake ] && [ ! -e interrupted.bounce-bake.tmp ] || fail "an interrupted bake left a file"
+
+# 8. Bad input: exit code 2 and one clear line.
+expect_bad() {  # expect_bad "<message regex>" args...
+  local want=$1; shift
+  local rc=0; "$exe" "$@" > bad.txt 2>&1 || rc=$?
+  [ $rc -eq 2 ] || fail "'$*' exited $rc, not 2: $(cat bad.txt)"
+  grep -qE "^bake: error: $want" bad.txt || fail "'$*' said: $(cat bad.txt)"
+}
+expect_bad "unknown option --frobnicate" --frobnicate
+expect_bad "--rays 5: expected a number in 16\.\.1048576" --rays 5
+expect_bad "--patches 12x: expected a number" --patches 12x
+expect_bad "--bounces 17: expected a number in 1\.\.16" --bounces 17
+expect_bad "--compression zip: use block16, block8 or none" --compression zip
+expect_bad "--patch-size -1: expected a size > 0" --patch-size -1
+expect_bad "--patches and --patch-size" --patches 100 --patch-size 0.5
+expect_bad "--out: missing value" --out
+expect_bad "no-such-scene\.gltf: no such scene file" --scene no-such-scene.gltf
+"$exe" --help | grep -q "^usage: bake" || fail "--help"
+echo "bake app ok"
