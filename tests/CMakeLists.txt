@@ -58,3 +58,10 @@ if(TARGET walkthrough)
     set_tests_properties(app.window_xvfb PROPERTIES LABELS app TIMEOUT 300)
   endif()
 endif()
+
+# The bake command end to end: bake, reuse, stale and corrupt files rebuilt, Ctrl-C, bad input.
+if(TARGET bake)
+  add_test(NAME app.bake COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/bake.sh $<TARGET_FILE:bake>
+    ${CMAKE_BINARY_DIR}/test-app/bake)
+  set_tests_properties(app.bake PROPERTIES LABELS app TIMEOUT 300)
+endif()
