@@ -5,6 +5,24 @@
 // 1/r^2 term, so touching and adjacent patches are no singularity. Ray origins are offset
 // relative to the patch size (scale invariant). Multi-threaded (TBB), deterministic for a seed
 // whatever the thread count.
+//
+// Details:
+//  - Ray r of patch i uses point r of a shuffled, Owen-scrambled 4D Sobol sequence seeded by
+//    (seed, i): two coordinates pick the direction (concentric map, cosine-weighted about the
+//    triangle's geometric normal turned to the side of Patch::normal), two the position (a
+//    triangle by area, then a uniform point in it). Jointly stratified: for the faces of a cube
+//    the standard deviation of F is 0.3-0.6 of plain Monte Carlo's at 1024-4096 rays.
+//  - The side of a hit is that of the hit triangle (counter-clockwise = front) and the material
+//    of its primitive: the back of a single-sided surface absorbs the ray (as shadow maps block
+//    light from both sides); MASK materials are holes where baseColorFactor.a times the nearest
+//    texel's alpha (repeat wrapping) is below alphaCutoff. Misses count nowhere. A hit on the
+//    patch itself is stored (only non-flat patches can have one).
+//  - Origins are lifted off the surface by max(1e-4 patchSize, 2^-18 |coordinates|), tnear 0,
+//    so a closed watertight mesh loses no ray (its row sums are exactly 1).
+//  - The BVH is built on one thread so that it, and therefore F, is the same for any jobs.
+//  - Validation: raysPerPatch in 16..2^20, jobs <= 4096, a finite patchSize > 0, at least one
+//    patch, every render triangle in exactly the patch that lists it (trianglePatch), each patch
+//    with triangles and area > 0, indices and primitives within the scene.
 #include <cstdint>
 
 #include "engine/bake/patches.h"
@@ -35,5 +53,12 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
 
 // The statistics of an F (row sums, reciprocity) without rays/seconds.
 FormFactorStats formFactorStats(const SparseMatrix& F, const PatchSet& patches);
+
+namespace detail {
+// The unit-square coordinates of ray `ray` of patch `patch` for a seed, before they are warped:
+// (direction u, v, position u, v), a shuffled Owen-scrambled 4D Sobol point. Exposed for tests
+// of the stratification.
+glm::vec4 rayCoordinates(uint32_t seed, uint32_t patch, uint32_t ray);
+}  // namespace detail
 
 }  // namespace bounce::bake
