@@ -348,8 +348,8 @@ void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg:
         "gi bounce " + std::to_string(k + 1),
         [&](fg::PassBuilder& b, Bounce& d) {
           d.f = b.read(F, fg::Access::StorageReadCompute);
-          d.in = b.read(in, fg::Access::StorageReadCompute);
           d.b0 = b.read(b0, fg::Access::StorageReadCompute);
+          d.in = k == 0 ? d.b0 : b.read(in, fg::Access::StorageReadCompute);  // bounce 1 starts from B0
           d.patches = b.read(patches, fg::Access::StorageReadCompute);
           d.out = b.write(out, fg::Access::StorageWriteCompute);
           d.h = b.write(h, fg::Access::StorageWriteCompute);

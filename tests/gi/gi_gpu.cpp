@@ -224,13 +224,17 @@ TEST_F(GiGpu, PassesRunOnlyWhenLightsChange) {
   EXPECT_TRUE(ran());
 }
 
-// Red and green light on the ceiling and on the tall block's sides, gone without indirect.
+// Colour bleeding: the indirect light is redder near the red wall and greener near the green
+// one - on the ceiling (in the image, as the difference indirect on - off) and on the blocks'
+// sides facing each wall (per patch). The white surfaces and the light are warm, so red
+// dominates everywhere in absolute terms; the test compares chromaticity (g / r).
 TEST_F(GiGpu, ImageShowsColourBleedingThatTogglesOff) {
   const Baked& b = cornellBake(bake::Compression::Block16);
   passes::Renderer r(ctx(), b.render, {}, &b.bake);
   passes::FrameParams p = cornellFrame(b.render);
   const uint32_t W = 192, H = 192;
   const image::ImageRGBA32F on = r.renderOffscreen(p, {W, H}, true).hdr;
+  const std::vector<glm::vec3> h = r.radiosity()->readIrradiance();
   p.indirect = false;
   const image::ImageRGBA32F off = r.renderOffscreen(p, {W, H}, true).hdr;
   const glm::mat4 viewProj = p.camera.projection(1.0f, passes::nearPlane(b.render), 0.0f) * p.camera.view();
@@ -245,16 +249,28 @@ TEST_F(GiGpu, ImageShowsColourBleedingThatTogglesOff) {
       }
     return sum / 25.0;
   };
-  // Ceiling near the red (x = 556) and green (x = 0) walls; the tall block's face to the red wall.
-  const glm::dvec3 ceilingRed = added({500, 548.7f, 280}), ceilingGreen = added({56, 548.7f, 280});
-  EXPECT_GT(ceilingRed.r, 1.3 * ceilingRed.g) << "red bleeding on the ceiling";
-  EXPECT_GT(ceilingGreen.g, 1.3 * ceilingGreen.r) << "green bleeding on the ceiling";
-  EXPECT_GT(ceilingRed.r, 0.0);
-  // With indirect off the GI adds nothing: the two images differ only where indirect was added.
-  double offDiff = 0;
+  // The ceiling near the red wall (x = 556) and near the green wall (x = 0).
+  const glm::dvec3 nearRed = added({500, 548.7f, 280}), nearGreen = added({56, 548.7f, 280});
+  ASSERT_GT(nearRed.r, 0.0);
+  ASSERT_GT(nearGreen.r, 0.0);
+  EXPECT_GT(nearGreen.g / nearGreen.r, 1.5 * nearRed.g / nearRed.r) << "ceiling: greener near the green wall";
+  // The blocks' sides: facing the red wall (+x normal) vs facing the green wall (-x normal).
+  glm::dvec3 toRed(0), toGreen(0);
+  for (size_t i = 0; i < h.size(); ++i) {
+    const bake::Patch& patch = b.bake.patches.patches[i];
+    if (patch.centre.x < 50 || patch.centre.x > 500 || patch.centre.y > 320 || std::abs(patch.normal.x) < 0.9) continue;
+    (patch.normal.x > 0 ? toRed : toGreen) += glm::dvec3(h[i]);
+  }
+  ASSERT_GT(toRed.r, 0.0);
+  ASSERT_GT(toGreen.r, 0.0);
+  EXPECT_GT(toGreen.g / toGreen.r, 1.5 * toRed.g / toRed.r) << "blocks: sides facing the green wall are greener";
+  EXPECT_GT(toRed.r / toRed.g, 1.5 * toGreen.r / toGreen.g) << "blocks: sides facing the red wall are redder";
+  // Off means off: without indirect light the image is the direct light alone, every time.
   const image::ImageRGBA32F off2 = r.renderOffscreen(p, {W, H}, true).hdr;
-  for (size_t i = 0; i < off.pixels.size(); ++i) offDiff = std::max(offDiff, double(std::abs(off.pixels[i] - off2.pixels[i])));
-  EXPECT_EQ(offDiff, 0.0);
+  EXPECT_EQ(off.pixels, off2.pixels);
+  double added_total = 0;
+  for (size_t i = 0; i < on.pixels.size(); i += 4) added_total += on.pixels[i] - off.pixels[i];
+  EXPECT_GT(added_total, 0.0);
 }
 
 }  // namespace
