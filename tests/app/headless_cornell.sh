@@ -4,16 +4,27 @@
 set -euo pipefail
 wt=$1 out=$2 path=$3
 rm -rf "$out"; mkdir -p "$out"
-"$wt" --headless --validation --frames 4 --size 160x160 --camera-path "$path" --out "$out" \
+"$wt" --headless --validation --frames 4 --patches 256 --rays 256 --bake "$out/cornell.bounce-bake" --size 160x160 --camera-path "$path" --out "$out" \
   --profile "$out/profile.json" --dump-graph "$out/graph.dot" | tee "$out/log.txt"
 test -s "$out/walkthrough.png"
 test -s "$out/walkthrough.exr"
-for pass in "shadow maps" forward display "readback display"; do
+for pass in "shadow maps" "gi inject" "gi gather" "gi spread" forward display "readback display"; do
   grep -q "\"name\": *\"$pass\"" "$out/profile.json" || { echo "profile lacks pass '$pass'"; exit 1; }
   grep -q "^$pass " "$out/log.txt" || { echo "summary table lacks pass '$pass'"; exit 1; }
 done
-# Shadow maps ran once (static light), forward every frame.
+# Shadow maps and the GI passes ran once (static light), forward every frame.
 grep -E "^shadow maps +1 " "$out/log.txt"
+grep -E "^gi inject +1 " "$out/log.txt"
+grep -E "^gi gather +1 " "$out/log.txt"
 grep -E "^forward +4 " "$out/log.txt"
 grep -q "digraph" "$out/graph.dot"
+# A moving light (camera path light keyframes): shadows and GI follow it on every frame.
+"$wt" --headless --validation --frames 5 --size 96x96 --patches 256 --rays 256 --bake "$out/cornell.bounce-bake" \
+  --camera-path "$(dirname "$path")/cornell-light.json" --out "$out/light" 2>&1 | tee "$out/light.txt"
+grep -q "cornell.bounce-bake: loaded" "$out/light.txt"  # the bake of the first run is reused
+grep -E "^shadow maps +5 " "$out/light.txt"
+grep -E "^gi gather +5 " "$out/light.txt"
+# Without GI: no bake, no GI passes.
+"$wt" --headless --frames 2 --size 64x64 --gi off --out "$out/nogi" | tee "$out/nogi.txt"
+if grep -q "^gi " "$out/nogi.txt"; then echo "--gi off ran GI passes"; exit 1; fi
 echo "headless walkthrough ok"
