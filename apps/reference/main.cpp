@@ -1,0 +1,193 @@
+// reference: path-traced ground truth of the scene the engine renders (engine/pathtrace), with
+// the engine's initial camera and lights (or a camera path's frame), written as HDR images
+// (full, direct-only, indirect-only) and as PNGs through the engine's display transform.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/reference/options.h"
+#include "engine/camera/camera_path_file.h"
+#include "engine/colour/display_transform.h"
+#include "engine/error.h"
+#include "engine/image/image_io.h"
+#include "engine/pathtrace/path_tracer.h"
+#include "engine/scene/scene.h"
+#include "passes/renderer.h"
+
+using namespace bounce;
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+void onSignal(int) { g_interrupted = true; }
+
+double nowMs() {
+  using namespace std::chrono;
+  return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
+}
+
+// The camera path's light keyframes applied to the scene's lights (as walkthrough does).
+std::vector<scene::Light> lightsAt(const std::vector<scene::Light>& base, const camera::CameraPath* path, double t) {
+  std::vector<scene::Light> lights = base;
+  if (!path) return lights;
+  for (uint32_t i = 0; i < lights.size(); ++i) {
+    const auto pose = path->evaluateLight(i, t);
+    if (!pose) continue;
+    if (pose->position) lights[i].position = *pose->position;
+    if (pose->direction) lights[i].direction = *pose->direction;
+    if (pose->intensity) lights[i].intensity *= *pose->intensity;
+  }
+  return lights;
+}
+
+std::string duration(double seconds) {
+  char buf[32];
+  if (!std::isfinite(seconds)) return "?";
+  if (seconds < 100) std::snprintf(buf, sizeof buf, "%.1f s", seconds);
+  else if (seconds < 6000) std::snprintf(buf, sizeof buf, "%d min %02d s", int(seconds) / 60, int(seconds) % 60);
+  else std::snprintf(buf, sizeof buf, "%.1f h", seconds / 3600);
+  return buf;
+}
+
+void progressBar(const pathtrace::PathTraceProgress& p) {
+  constexpr int kWidth = 30;
+  const double f = double(p.samplesDone) / double(p.samplesTotal);
+  const int filled = int(f * kWidth);
+  char bar[kWidth + 1];
+  for (int i = 0; i < kWidth; ++i) bar[i] = i < filled ? '#' : '.';
+  bar[kWidth] = 0;
+  const double rate = p.seconds > 0 ? double(p.paths) / p.seconds : 0;
+  const double eta = p.samplesDone ? p.seconds * (double(p.samplesTotal) / p.samplesDone - 1) : NAN;
+  std::fprintf(stderr, "\r[%s] %u/%u spp  %.2f M samples/s  %.1f M rays/s  ETA %s   ", bar, p.samplesDone,
+               p.samplesTotal, rate * 1e-6, p.seconds > 0 ? double(p.rays) / p.seconds * 1e-6 : 0.0,
+               duration(eta).c_str());
+}
+
+void writeImages(const std::filesystem::path& dir, const std::string& stem, const image::ImageRGBA32F& hdr,
+                 const colour::DisplayTransform& display, float exposure) {
+  image::writeExr(dir / (stem + ".exr"), hdr);
+  image::ImageRGBA32F encoded = hdr;
+  display.applyCpu(encoded.pixels.data(), encoded.pixelCount(), exposure);
+  image::writePng(dir / (stem + ".png"), image::quantizeToRgba8(encoded));
+}
+
+int run(const reference::Options& o) {
+  const std::filesystem::path scenePath = o.scene.empty() ? scene::builtinCornellBoxPath() : o.scene;
+  const double loadStart = nowMs();
+  const scene::Scene scene = scene::loadScene(scenePath);
+  std::printf("scene %s: %zu triangles, %zu materials, %zu lights (%.0f ms)\n", scenePath.string().c_str(),
+              scene.triangleCount(), scene.materials.size(), scene.lights.size(), nowMs() - loadStart);
+  const colour::DisplayTransform display(o.view);  // before the render: a bad view fails fast
+
+  std::unique_ptr<camera::CameraPath> path;
+  if (!o.cameraPath.empty()) path = std::make_unique<camera::CameraPath>(camera::loadCameraPath(o.cameraPath));
+
+  pathtrace::PathTraceSettings settings;
+  settings.width = o.width.value_or(1280);
+  settings.height = o.height.value_or(720);
+  // walkthrough's rule for the default size (square for a square glTF camera), at 512.
+  if (!o.width && !scene.cameras.empty() && std::abs(scene.cameras.front().aspect - 1.0f) < 1e-3f)
+    settings.width = settings.height = 512;
+  settings.spp = o.spp;
+  settings.maxBounces = o.bounces;
+  settings.seed = o.seed;
+  settings.jobs = o.jobs;
+  settings.jitter = o.jitter;
+
+  camera::CameraPose pose = passes::initialCamera(scene);
+  std::vector<scene::Light> lights = passes::initialLights(scene);
+  uint64_t frame = 0;
+  if (path) {
+    frame = o.frame.value_or(o.frames - 1);
+    pose = path->evaluateAtFrame(frame, o.frames);
+    lights = lightsAt(lights, path.get(), path->timeAtFrame(frame, o.frames));
+  }
+
+  const double buildStart = nowMs();
+  const pathtrace::PathTracer tracer(scene);
+  const double buildMs = nowMs() - buildStart;
+  std::printf("BVH built in %.0f ms; rendering %ux%u, %u spp, %u bounces, seed %llu\n", buildMs, settings.width,
+              settings.height, settings.spp, settings.maxBounces, (unsigned long long)settings.seed);
+  std::fflush(stdout);
+
+  std::signal(SIGINT, onSignal);
+  pathtrace::ProgressFn progress;
+  if (!o.quiet) progress = progressBar;
+  const pathtrace::PathTraceResult r = tracer.render(pose, lights, settings, progress, &g_interrupted);
+  if (!o.quiet) std::fprintf(stderr, "\n");
+  std::signal(SIGINT, SIG_DFL);
+
+  if (r.samples == 0) {
+    std::fprintf(stderr, "reference: interrupted before the first pass completed; nothing written\n");
+    return 130;
+  }
+  std::filesystem::create_directories(o.outDir);
+  writeImages(o.outDir, "reference", r.full, display, o.exposure);
+  writeImages(o.outDir, "reference_direct", r.direct, display, o.exposure);
+  writeImages(o.outDir, "reference_indirect", r.indirect, display, o.exposure);
+
+  nlohmann::json j;
+  j["scene"] = scenePath.string();
+  j["width"] = settings.width;
+  j["height"] = settings.height;
+  j["spp"] = r.samples;
+  j["sppRequested"] = settings.spp;
+  j["interrupted"] = r.cancelled;
+  j["maxBounces"] = settings.maxBounces;
+  j["rrStart"] = settings.rrStart;
+  j["seed"] = settings.seed;
+  j["jitter"] = settings.jitter;
+  j["camera"] = {{"position", {pose.position.x, pose.position.y, pose.position.z}},
+                 {"orientation", {pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z}},
+                 {"yfov", pose.yfov}};
+  if (path) j["cameraPath"] = {{"file", o.cameraPath.string()}, {"frame", frame}, {"frames", o.frames}};
+  j["view"] = o.view;
+  j["exposure"] = o.exposure;
+  j["bvhMs"] = buildMs;
+  j["renderSeconds"] = r.seconds;
+  j["samplesPerSecond"] = r.samplesPerSecond();
+  j["raysPerSecond"] = r.seconds > 0 ? double(r.rays) / r.seconds : 0.0;
+  j["droppedSamples"] = r.droppedSamples;
+  {
+    std::ofstream out(o.outDir / "reference.json");
+    if (!out) throw Error((o.outDir / "reference.json").string() + ": cannot write");
+    out << j.dump(2) << "\n";
+  }
+  std::printf("%u spp in %.2f s: %.2f M samples/s, %.2f M rays/s\n", r.samples, r.seconds,
+              r.samplesPerSecond() * 1e-6, r.seconds > 0 ? double(r.rays) / r.seconds * 1e-6 : 0.0);
+  if (r.droppedSamples) std::fprintf(stderr, "warning: %llu non-finite samples dropped\n", (unsigned long long)r.droppedSamples);
+  std::printf("wrote %s/reference{,_direct,_indirect}.{exr,png} and reference.json\n", o.outDir.string().c_str());
+  if (r.cancelled) {
+    std::fprintf(stderr, "reference: interrupted: the images hold %u of %u spp\n", r.samples, settings.spp);
+    return 130;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  reference::Options o;
+  try {
+    o = reference::parseOptions({argv + 1, argv + argc});
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "reference: error: %s\n", e.what());
+    return 2;
+  }
+  if (o.help) {
+    std::printf("%s", reference::usage());
+    return 0;
+  }
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "reference: error: %s\n", e.what());
+    return 1;
+  }
+}

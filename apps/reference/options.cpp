@@ -1,0 +1,95 @@
+#include "apps/reference/options.h"
+
+#include <charconv>
+
+#include "engine/error.h"
+
+namespace bounce::reference {
+namespace {
+
+template <class T>
+T number(const std::string& flag, const std::string& text, T lo, T hi) {
+  T value{};
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end || !(value >= lo && value <= hi))
+    throw Error(flag + " " + text + ": expected a number in " + std::to_string(lo) + ".." + std::to_string(hi));
+  return value;
+}
+
+}  // namespace
+
+const char* usage() {
+  return R"(reference - path-traced ground truth of a bounce scene (Embree, CPU)
+
+usage: reference [options]
+  --scene PATH|cornell-box  glTF 2.0 scene (.gltf/.glb); default: the built-in Cornell Box
+  --size WxH           image size, up to 16384x16384 (default 512x512 for a square camera,
+                       else 1280x720)
+  --spp N              samples (paths) per pixel, 1..1000000 (default 256)
+  --bounces N          bounces after the first hit, 0..1024 (default 32; 0: direct light only;
+                       Russian roulette ends most paths long before)
+  --seed N             random seed (default 1); the images depend on it, not on --jobs
+  --jobs N             threads (default: all cores)
+  --jitter             jitter camera rays over each pixel (antialiased); default: through
+                       pixel centres like the engine's rasteriser
+  --camera-path FILE   camera (and light) keyframes, as walkthrough reads them; with
+  --frame N --frames N   the pose of frame N of N (default: the last of 8, the frame a
+                       headless walkthrough run writes)
+  --out DIR            output folder (default: out): reference.exr, reference_direct.exr,
+                       reference_indirect.exr (linear HDR), the same as .png through the
+                       engine's display transform, and reference.json (settings, timings)
+  --view NAME          OpenColorIO view of the PNGs: Standard, ACES or Raw (default Standard)
+  --exposure EV        exposure of the PNGs in stops (default 0)
+  --quiet              no progress bar
+  --help               this text
+
+Ctrl-C stops after the current pass and writes the images of the completed passes (exit 130).
+Bad options exit 2, a scene or camera path that cannot be read exits 1.
+)";
+}
+
+Options parseOptions(const std::vector<std::string>& args) {
+  Options o;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw Error(a + ": missing value");
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") o.help = true;
+    else if (a == "--scene") {
+      const std::string& v = value();
+      o.scene = v == "cornell-box" ? std::filesystem::path() : std::filesystem::path(v);
+      if (v.empty()) throw Error("--scene: empty path");
+    } else if (a == "--size") {
+      const std::string& v = value();
+      const size_t x = v.find('x');
+      if (x == std::string::npos) throw Error("--size " + v + ": expected WxH, e.g. 1280x720");
+      o.width = number<uint32_t>("--size", v.substr(0, x), 1, 16384);
+      o.height = number<uint32_t>("--size", v.substr(x + 1), 1, 16384);
+    } else if (a == "--spp") o.spp = number<uint32_t>(a, value(), 1, 1000000);
+    else if (a == "--bounces") o.bounces = number<uint32_t>(a, value(), 0, 1024);
+    else if (a == "--seed") o.seed = number<uint64_t>(a, value(), 0, ~0ull);
+    else if (a == "--jobs") o.jobs = number<uint32_t>(a, value(), 1, 1024);
+    else if (a == "--jitter") o.jitter = true;
+    else if (a == "--camera-path") o.cameraPath = value();
+    else if (a == "--frame") o.frame = number<uint64_t>(a, value(), 0, 100000000);
+    else if (a == "--frames") o.frames = number<uint64_t>(a, value(), 1, 100000000);
+    else if (a == "--out") o.outDir = value();
+    else if (a == "--view") {
+      o.view = value();
+      if (o.view != "Standard" && o.view != "ACES" && o.view != "Raw")
+        throw Error("--view " + o.view + ": use Standard, ACES or Raw");
+    } else if (a == "--exposure") o.exposure = number<float>(a, value(), -40.0f, 40.0f);
+    else if (a == "--quiet") o.quiet = true;
+    else throw Error("unknown option " + a + " (see --help)");
+  }
+  if (o.frame && *o.frame >= o.frames)
+    throw Error("--frame " + std::to_string(*o.frame) + ": must be below --frames " + std::to_string(o.frames));
+  if ((o.frame || o.frames != 8) && o.cameraPath.empty()) throw Error("--frame/--frames need --camera-path");
+  if (o.outDir.empty()) throw Error("--out: empty path");
+  return o;
+}
+
+}  // namespace bounce::reference

@@ -1,0 +1,613 @@
+#include "engine/pathtrace/path_tracer.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#if defined(__SSE__) || defined(__x86_64__)
+#include <xmmintrin.h>
+#define BOUNCE_HAVE_MXCSR 1
+#endif
+
+#include "engine/colour/srgb.h"
+#include "engine/error.h"
+
+namespace bounce::pathtrace {
+namespace {
+
+constexpr float kPi = 3.14159265358979323846f;
+constexpr uint32_t kTile = 16;  // pixels per tile side: one TBB task
+
+// --- random numbers ----------------------------------------------------------------------
+// SplitMix64's finaliser: a bijective 64-bit mix, good enough to key independent streams.
+inline uint64_t mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+// One stream per (seed, pixel, sample): SplitMix64 from a hashed start, so a pixel's samples
+// are the same whichever thread or tile renders them.
+struct Rng {
+  uint64_t state;
+  Rng(uint64_t seed, uint64_t pixel, uint64_t sample)
+      : state(mix64(mix64(mix64(seed + 0x243f6a8885a308d3ull) ^ pixel) + sample * 0x9e3779b97f4a7c15ull)) {}
+  float next() {
+    state += 0x9e3779b97f4a7c15ull;
+    return float(mix64(state) >> 40) * 0x1p-24f;  // [0, 1)
+  }
+};
+
+// --- textures ----------------------------------------------------------------------------
+struct SrgbTable {
+  float v[256];
+  SrgbTable() {
+    for (int i = 0; i < 256; ++i) v[i] = colour::srgbDecodeIec(float(i) / 255.0f);
+  }
+};
+const SrgbTable& srgbTable() {
+  static const SrgbTable table;
+  return table;
+}
+
+// Bilinear footprint of uv on a REPEAT-addressed w x h texture (texel centres at (i + 0.5) / w),
+// like Vulkan's LINEAR filter at level 0.
+struct Footprint {
+  size_t i00, i10, i01, i11;  // byte offsets of the 4 texels
+  float ax, ay;
+};
+inline Footprint footprint(const scene::Texture& t, glm::vec2 uv) {
+  if (!std::isfinite(uv.x)) uv.x = 0;
+  if (!std::isfinite(uv.y)) uv.y = 0;
+  const float fu = uv.x - std::floor(uv.x), fv = uv.y - std::floor(uv.y);  // [0, 1]
+  const float x = fu * float(t.width) - 0.5f, y = fv * float(t.height) - 0.5f;
+  const float fx = std::floor(x), fy = std::floor(y);
+  // fu, fv in [0, 1] put floor(x) in [-1, w - 1]: wrapping needs no division.
+  const int64_t w = t.width, h = t.height, ix = int64_t(fx), iy = int64_t(fy);
+  const size_t x0 = size_t(ix < 0 ? w - 1 : ix), x1 = size_t(ix + 1 >= w ? 0 : ix + 1);
+  const size_t y0 = size_t(iy < 0 ? h - 1 : iy), y1 = size_t(iy + 1 >= h ? 0 : iy + 1);
+  return {(y0 * size_t(w) + x0) * 4, (y0 * size_t(w) + x1) * 4, (y1 * size_t(w) + x0) * 4,
+          (y1 * size_t(w) + x1) * 4, x - fx, y - fy};
+}
+
+inline float bilerp(const Footprint& f, float a, float b, float c, float d) {
+  return (a * (1 - f.ax) + b * f.ax) * (1 - f.ay) + (c * (1 - f.ax) + d * f.ax) * f.ay;
+}
+
+// Linear RGB (sRGB-decoded per texel, then filtered, as an _SRGB format does).
+inline glm::vec3 textureColour(const scene::Texture& t, glm::vec2 uv) {
+  const Footprint f = footprint(t, uv);
+  const uint8_t* p = t.rgba8.data();
+  const float* lut = srgbTable().v;
+  glm::vec3 c;
+  for (int k = 0; k < 3; ++k)
+    c[k] = bilerp(f, lut[p[f.i00 + k]], lut[p[f.i10 + k]], lut[p[f.i01 + k]], lut[p[f.i11 + k]]);
+  return c;
+}
+
+inline float textureAlpha(const scene::Texture& t, glm::vec2 uv) {
+  const Footprint f = footprint(t, uv);
+  const uint8_t* p = t.rgba8.data();
+  return bilerp(f, p[f.i00 + 3], p[f.i10 + 3], p[f.i01 + 3], p[f.i11 + 3]) * (1.0f / 255.0f);
+}
+
+// --- lights ------------------------------------------------------------------------------
+struct LightInfo {
+  scene::LightType type;
+  glm::vec3 radiance;   // color * intensity
+  glm::vec3 position;   // area: centre
+  glm::vec3 direction;  // unit; area: emitting normal
+  float range;
+  float cosOuter, cosInner;
+  glm::vec3 u, v;       // area half-edges
+  float area;
+};
+
+inline float rangeFalloff(float d, float range) {
+  if (range <= 0) return 1;
+  const float r = d / range;
+  return std::clamp(1.0f - r * r * r * r, 0.0f, 1.0f);
+}
+
+bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+std::vector<LightInfo> prepareLights(const std::vector<scene::Light>& lights) {
+  std::vector<LightInfo> out;
+  for (size_t i = 0; i < lights.size(); ++i) {
+    const scene::Light& l = lights[i];
+    const std::string what = "light " + std::to_string(i) + " (" + l.name + ")";
+    if (!finite(l.color) || !std::isfinite(l.intensity) || !finite(l.position) || !std::isfinite(l.range))
+      throw Error(what + ": non-finite colour, intensity, position or range");
+    LightInfo li{};
+    li.type = l.type;
+    li.radiance = l.color * l.intensity;
+    li.position = l.position;
+    li.range = l.range;
+    li.cosOuter = std::cos(l.outerConeAngle);
+    li.cosInner = std::cos(l.innerConeAngle);
+    if (l.type != scene::LightType::Point) {
+      const float len = glm::length(l.direction);
+      if (!std::isfinite(len) || !(len > 0)) throw Error(what + ": its direction has zero length or is not finite");
+      li.direction = l.direction / len;
+    }
+    if (l.type == scene::LightType::Area) {
+      if (!finite(l.extentU) || !finite(l.extentV)) throw Error(what + ": non-finite extents");
+      li.u = l.extentU;
+      li.v = l.extentV;
+      li.area = l.area();
+      if (!(li.area > 0)) continue;  // a degenerate quad emits nothing
+    }
+    if (li.radiance == glm::vec3(0)) continue;
+    out.push_back(li);
+  }
+  return out;
+}
+
+// --- ray kinds and the Embree filter -----------------------------------------------------
+enum class RayKind { Camera, Bounce, Shadow };
+
+struct TraceContext {
+  RTCIntersectContext rtc;  // first member: Embree hands &rtc back to the filter
+  RayKind kind;
+};
+
+struct MaterialInfo {
+  glm::vec3 factor{1};
+  float alphaFactor = 1;
+  const scene::Texture* texture = nullptr;  // null: factor only
+  glm::vec3 emissive{0};
+  bool mask = false;
+  float cutoff = 0.5f;
+  bool doubleSided = false;
+};
+
+}  // namespace
+
+struct PathTracer::Impl {
+  // Per Embree geometry (one per scene primitive; geomID = primitive index).
+  struct Geom {
+    const Impl* impl = nullptr;
+    uint32_t material = 0;
+    uint32_t firstTriangle = 0;
+    bool singleSided = false, areaLight = false, mask = false;
+  };
+
+  const scene::Scene& scene;
+  RTCDevice device = nullptr;
+  RTCScene rtc = nullptr;
+  std::vector<Geom> geoms;
+  std::vector<MaterialInfo> materials;
+  std::vector<glm::vec3> triangleNormal;  // unit geometric normal of the front (CCW) face
+
+  explicit Impl(const scene::Scene& s) : scene(s) {}
+  ~Impl() {
+    if (rtc) rtcReleaseScene(rtc);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  glm::vec2 uvAt(uint32_t tri, float u, float v) const {
+    const uint32_t* idx = &scene.indices[size_t(tri) * 3];
+    return (1 - u - v) * scene.vertices[idx[0]].uv + u * scene.vertices[idx[1]].uv + v * scene.vertices[idx[2]].uv;
+  }
+
+  // Alpha test of MASK materials, as the forward and shadow shaders do it.
+  bool transparent(const Geom& g, uint32_t tri, float u, float v) const {
+    const MaterialInfo& m = materials[g.material];
+    float alpha = m.alphaFactor;
+    if (m.texture) alpha *= textureAlpha(*m.texture, uvAt(tri, u, v));
+    return alpha < m.cutoff;
+  }
+
+  static void filter(const RTCFilterFunctionNArguments* args) {
+    const Geom& g = *static_cast<const Geom*>(args->geometryUserPtr);
+    const RayKind kind = reinterpret_cast<const TraceContext*>(args->context)->kind;
+    for (unsigned i = 0; i < args->N; ++i) {
+      if (args->valid[i] != -1) continue;
+      if (kind == RayKind::Shadow && g.areaLight) {  // the light itself: emitters cast no shadows
+        args->valid[i] = 0;
+        continue;
+      }
+      const uint32_t tri = g.firstTriangle + RTCHitN_primID(args->hit, args->N, i);
+      if (g.mask &&
+          g.impl->transparent(g, tri, RTCHitN_u(args->hit, args->N, i), RTCHitN_v(args->hit, args->N, i)))
+        args->valid[i] = 0;
+    }
+  }
+
+  // A back face of a single-sided material (what the forward pass culls).
+  bool culledByRasteriser(const RTCRayHit& rh) const {
+    const Geom& g = geoms[rh.hit.geomID];
+    const glm::vec3 dir(rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z);
+    return g.singleSided && glm::dot(triangleNormal[g.firstTriangle + rh.hit.primID], dir) >= 0;
+  }
+
+  struct Hit {
+    glm::vec3 p;        // on the triangle (barycentric, not origin + t dir)
+    glm::vec3 ng, ns;   // geometric and shading normal, both on the side the ray came from
+    glm::vec3 albedo;
+    glm::vec3 emission;  // towards the ray (0 from a single-sided material's back)
+    bool areaLight;
+  };
+
+  Hit shade(const RTCRayHit& rh) const {
+    const Geom& g = geoms[rh.hit.geomID];
+    const uint32_t tri = g.firstTriangle + rh.hit.primID;
+    const uint32_t* idx = &scene.indices[size_t(tri) * 3];
+    const scene::Vertex &a = scene.vertices[idx[0]], &b = scene.vertices[idx[1]], &c = scene.vertices[idx[2]];
+    const float u = rh.hit.u, v = rh.hit.v, w = 1 - u - v;
+    const glm::vec3 dir(rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z);
+    Hit h;
+    h.p = w * a.position + u * b.position + v * c.position;
+    const glm::vec3 n = triangleNormal[tri];
+    const bool front = glm::dot(n, dir) < 0;
+    h.ng = front ? n : -n;
+    glm::vec3 ns = w * a.normal + u * b.normal + v * c.normal;
+    const float len = glm::length(ns);
+    h.ns = len > 1e-20f && std::isfinite(len) ? (front ? ns : -ns) / len : h.ng;
+    const MaterialInfo& m = materials[g.material];
+    h.albedo = m.factor;
+    if (m.texture) h.albedo *= textureColour(*m.texture, w * a.uv + u * b.uv + v * c.uv);
+    h.emission = front || m.doubleSided ? m.emissive : glm::vec3(0);
+    h.areaLight = g.areaLight;
+    return h;
+  }
+};
+
+namespace {
+
+inline void setRay(RTCRay& r, glm::vec3 o, glm::vec3 d, float tnear, float tfar) {
+  r.org_x = o.x;
+  r.org_y = o.y;
+  r.org_z = o.z;
+  r.tnear = tnear;
+  r.dir_x = d.x;
+  r.dir_y = d.y;
+  r.dir_z = d.z;
+  r.time = 0;
+  r.tfar = tfar;
+  r.mask = ~0u;
+  r.id = 0;
+  r.flags = 0;
+}
+
+// Frisvad-style orthonormal basis without branches on the sign (Duff et al. 2017).
+inline void basis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {
+  const float s = std::copysign(1.0f, n.z);
+  const float a = -1.0f / (s + n.z);
+  const float bb = n.x * n.y * a;
+  t = glm::vec3(1.0f + s * n.x * n.x * a, s * bb, -s * n.x);
+  b = glm::vec3(bb, s + n.y * n.y * a, -n.y);
+}
+
+struct Counters {
+  uint64_t rays = 0;
+  uint64_t dropped = 0;
+};
+
+struct Tracer {
+  const PathTracer::Impl& impl;
+  RTCScene rtc;
+  const std::vector<LightInfo>& lights;
+  const PathTraceSettings& settings;
+  float offset;
+
+  bool occluded(glm::vec3 o, glm::vec3 d, float tfar, Counters& c) const {
+    TraceContext ctx;
+    rtcInitIntersectContext(&ctx.rtc);
+    ctx.kind = RayKind::Shadow;
+    RTCRay r;
+    setRay(r, o, d, 0.0f, tfar);
+    ++c.rays;
+    rtcOccluded1(rtc, &ctx.rtc, &r);
+    return r.tfar < 0;  // -inf when something was hit
+  }
+
+  // Irradiance at h from every light, with shadow rays (area lights: one sample each).
+  glm::vec3 irradiance(const PathTracer::Impl::Hit& h, Rng& rng, Counters& c) const {
+    const glm::vec3 origin = h.p + h.ng * offset;
+    glm::vec3 e(0);
+    for (const LightInfo& l : lights) {
+      glm::vec3 dir;
+      float tfar, weight;  // weight: irradiance factor before the receiver's cosine
+      if (l.type == scene::LightType::Directional) {
+        dir = -l.direction;
+        tfar = std::numeric_limits<float>::infinity();
+        weight = 1;
+      } else {
+        glm::vec3 target = l.position;
+        if (l.type == scene::LightType::Area) {
+          const float s = rng.next() * 2 - 1, t = rng.next() * 2 - 1;
+          target = l.position + s * l.u + t * l.v;
+        }
+        const glm::vec3 toLight = target - h.p;
+        const float d2 = std::max(glm::dot(toLight, toLight), 1e-12f);
+        const float d = std::sqrt(d2);
+        dir = toLight / d;
+        if (l.type == scene::LightType::Area) {
+          const float cosLight = -glm::dot(l.direction, dir);  // one-sided emitter
+          if (cosLight <= 0) continue;
+          weight = cosLight * l.area / d2;
+        } else {
+          weight = rangeFalloff(d, l.range) / d2;
+          if (l.type == scene::LightType::Spot) {
+            const float cd = glm::dot(-dir, l.direction);
+            const float t = std::clamp((cd - l.cosOuter) / std::max(l.cosInner - l.cosOuter, 1e-4f), 0.0f, 1.0f);
+            weight *= t * t;
+          }
+        }
+        tfar = glm::length(target - origin) - offset;
+        if (!(tfar > 0)) tfar = 0;
+      }
+      const float cosSurface = glm::dot(h.ns, dir);
+      if (cosSurface <= 0 || glm::dot(h.ng, dir) <= 0 || !(weight > 0)) continue;
+      if (occluded(origin, dir, tfar, c)) continue;
+      e += l.radiance * (weight * cosSurface);
+    }
+    return e;
+  }
+
+  // One path from the camera; adds its radiance to `direct` and `indirect`.
+  void path(glm::vec3 o, glm::vec3 d, float tnear, Rng& rng, glm::vec3& direct, glm::vec3& indirect,
+            Counters& c) const {
+    glm::vec3 beta(1);
+    RayKind kind = RayKind::Camera;
+    for (uint32_t bounce = 0;; ++bounce) {
+      TraceContext ctx;
+      rtcInitIntersectContext(&ctx.rtc);
+      ctx.kind = kind;
+      RTCRayHit rh;
+      setRay(rh.ray, o, d, tnear, std::numeric_limits<float>::infinity());
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      ++c.rays;
+      rtcIntersect1(rtc, &ctx.rtc, &rh);
+      // The rasteriser culls back faces of single-sided materials: a camera ray goes on past
+      // them. Rare, so done here rather than in a filter that every camera-ray hit would pay for.
+      for (int skipped = 0; kind == RayKind::Camera && rh.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
+                            impl.culledByRasteriser(rh) && skipped < 256;
+           ++skipped) {
+        setRay(rh.ray, o, d, rh.ray.tfar + offset, std::numeric_limits<float>::infinity());
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        ++c.rays;
+        rtcIntersect1(rtc, &ctx.rtc, &rh);
+      }
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return;  // no environment light
+      const PathTracer::Impl::Hit h = impl.shade(rh);
+      if (bounce == 0) direct += h.emission;
+      else if (!h.areaLight) indirect += beta * h.emission;  // area lights: counted by NEE
+      if (!lights.empty() && h.albedo != glm::vec3(0)) {
+        const glm::vec3 l = beta * h.albedo * (1.0f / kPi) * irradiance(h, rng, c);
+        (bounce == 0 ? direct : indirect) += l;
+      }
+      if (bounce >= settings.maxBounces) return;
+      // Cosine-weighted bounce around the shading normal: the estimator's weight is the albedo.
+      const float u1 = rng.next(), u2 = rng.next();
+      const float r = std::sqrt(u1), phi = 2 * kPi * u2;
+      glm::vec3 t, b;
+      basis(h.ns, t, b);
+      const glm::vec3 wi = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0f, 1 - u1)) * h.ns;
+      if (glm::dot(wi, h.ng) <= 0) return;  // below the geometric surface
+      beta *= h.albedo;
+      const float maxBeta = std::max(beta.x, std::max(beta.y, beta.z));
+      if (!(maxBeta > 0)) return;
+      if (bounce >= settings.rrStart) {  // the first rrStart bounces are always taken
+        const float q = std::min(0.95f, maxBeta);
+        if (rng.next() >= q) return;
+        beta /= q;
+      }
+      o = h.p + h.ng * offset;
+      d = wi;
+      tnear = 0;
+      kind = RayKind::Bounce;
+    }
+  }
+};
+
+}  // namespace
+
+PathTracer::PathTracer(const scene::Scene& scene) : impl_(std::make_unique<Impl>(scene)) {
+  Impl& m = *impl_;
+  const float diag = scene.bounds.empty() ? 1.0f : scene.bounds.diagonal();
+  nearPlane_ = std::max(1e-4f * diag, 1e-6f);
+  offset_ = std::max(1e-5f * diag, 1e-7f);
+
+  const std::string source = scene.source.empty() ? std::string("scene") : scene.source.string();
+  if (scene.indices.size() % 3) throw Error(source + ": index count is not a multiple of 3");
+  for (uint32_t i : scene.indices)
+    if (i >= scene.vertices.size()) throw Error(source + ": vertex index " + std::to_string(i) + " out of range");
+
+  for (const scene::Material& mat : scene.materials) {
+    MaterialInfo mi;
+    mi.factor = glm::vec3(mat.baseColorFactor);
+    mi.alphaFactor = mat.baseColorFactor.a;
+    if (mat.baseColorTexture >= 0 && size_t(mat.baseColorTexture) < scene.textures.size()) {
+      const scene::Texture& t = scene.textures[mat.baseColorTexture];
+      if (t.width > 0 && t.height > 0 && t.rgba8.size() >= size_t(t.width) * t.height * 4) mi.texture = &t;
+    }
+    mi.emissive = mat.emissive;
+    mi.mask = mat.alphaMode == scene::AlphaMode::Mask;
+    mi.cutoff = mat.alphaCutoff;
+    mi.doubleSided = mat.doubleSided;
+    m.materials.push_back(mi);
+  }
+
+  m.triangleNormal.resize(scene.triangleCount());
+  for (size_t t = 0; t < scene.triangleCount(); ++t) {
+    const glm::vec3 a = scene.vertices[scene.indices[3 * t]].position, b = scene.vertices[scene.indices[3 * t + 1]].position,
+                    c = scene.vertices[scene.indices[3 * t + 2]].position;
+    const glm::vec3 n = glm::cross(b - a, c - a);
+    const float len = glm::length(n);
+    m.triangleNormal[t] = len > 0 && std::isfinite(len) ? n / len : glm::vec3(0, 0, 1);
+  }
+
+  m.device = rtcNewDevice(nullptr);
+  if (!m.device) throw Error("cannot create an Embree device (error " + std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+  m.rtc = rtcNewScene(m.device);
+  // ROBUST: no traversal shortcuts that let rays slip through the shared edges of closed meshes.
+  rtcSetSceneFlags(m.rtc, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(m.rtc, RTC_BUILD_QUALITY_HIGH);
+  m.geoms.resize(scene.primitives.size());  // geometry user pointers point into it: no resizing later
+  for (size_t p = 0; p < scene.primitives.size(); ++p) {
+    const scene::Primitive& prim = scene.primitives[p];
+    if (prim.indexCount == 0) continue;
+    if (prim.firstIndex % 3 || prim.indexCount % 3 || size_t(prim.firstIndex) + prim.indexCount > scene.indices.size())
+      throw Error(source + ": primitive " + prim.name + ": index range outside the triangle list");
+    if (prim.material >= scene.materials.size())
+      throw Error(source + ": primitive " + prim.name + ": material " + std::to_string(prim.material) + " out of range");
+    const MaterialInfo& mat = m.materials[prim.material];
+    Impl::Geom& g = m.geoms[p];
+    g.impl = &m;
+    g.material = prim.material;
+    g.firstTriangle = prim.firstIndex / 3;
+    g.singleSided = !mat.doubleSided;
+    g.areaLight = prim.areaLight;
+    g.mask = mat.mask;
+
+    RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    // Vertices in place: Vertex is 32 bytes with the position first, so the 16-byte reads Embree
+    // may do at the last position stay inside the vector.
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, scene.vertices.data(), 0,
+                               sizeof(scene::Vertex), scene.vertices.size());
+    auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                               3 * sizeof(uint32_t), prim.indexCount / 3));
+    if (!idx) {
+      rtcReleaseGeometry(geom);
+      throw Error("Embree: cannot allocate the index buffer of " + prim.name);
+    }
+    std::copy_n(scene.indices.begin() + prim.firstIndex, prim.indexCount, idx);
+    rtcSetGeometryUserData(geom, &g);
+    // Only where needed: a filter makes Embree stop at every candidate hit of the geometry.
+    if (g.areaLight || g.mask) {
+      rtcSetGeometryIntersectFilterFunction(geom, &Impl::filter);
+      rtcSetGeometryOccludedFilterFunction(geom, &Impl::filter);
+    }
+    rtcCommitGeometry(geom);
+    rtcAttachGeometryByID(m.rtc, geom, unsigned(p));
+    rtcReleaseGeometry(geom);
+  }
+  rtcCommitScene(m.rtc);
+  const RTCError e = rtcGetDeviceError(m.device);
+  if (e != RTC_ERROR_NONE) throw Error(source + ": Embree BVH build failed (error " + std::to_string(int(e)) + ")");
+}
+
+PathTracer::~PathTracer() = default;
+
+PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::vector<scene::Light>& lightList,
+                                   const PathTraceSettings& s, const ProgressFn& progress,
+                                   const std::atomic<bool>* cancel) const {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  if (s.width == 0 || s.height == 0 || s.width > image::kMaxImageDimension || s.height > image::kMaxImageDimension)
+    throw Error("path tracer: image size " + std::to_string(s.width) + "x" + std::to_string(s.height) +
+                " outside 1.." + std::to_string(image::kMaxImageDimension));
+  if (s.spp == 0) throw Error("path tracer: spp must be at least 1");
+  if (!(camera.yfov > 0 && camera.yfov < kPi) || !finite(camera.position) ||
+      !std::isfinite(glm::length(camera.orientation)))
+    throw Error("path tracer: camera with a non-finite pose or a field of view outside (0, pi)");
+  const std::vector<LightInfo> lights = prepareLights(lightList);
+  const Tracer tracer{*impl_, impl_->rtc, lights, s, offset_};
+
+  const uint32_t W = s.width, H = s.height;
+  const size_t pixels = size_t(W) * H;
+  const uint32_t tilesX = (W + kTile - 1) / kTile, tilesY = (H + kTile - 1) / kTile;
+  const size_t tiles = size_t(tilesX) * tilesY;
+  std::vector<double> sum(pixels * 6, 0.0);  // direct rgb, indirect rgb
+  std::vector<float> pass(pixels * 6);       // the pass in flight: committed when it completes
+  const float f = 1.0f / std::tan(0.5f * camera.yfov), aspect = float(W) / float(H);
+  const glm::quat q = glm::normalize(camera.orientation);
+
+  PathTraceResult result;
+  tbb::task_arena arena(s.jobs == 0 ? tbb::task_arena::automatic : int(s.jobs));
+  auto cancelled = [&] { return cancel && cancel->load(std::memory_order_relaxed); };
+  for (uint32_t sample = 0; sample < s.spp; ++sample) {
+    if (cancelled()) break;
+    std::atomic<uint64_t> rays{0}, dropped{0};
+    std::atomic<bool> aborted{false};
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 1), [&](const tbb::blocked_range<size_t>& range) {
+#ifdef BOUNCE_HAVE_MXCSR
+        const unsigned csr = _mm_getcsr();
+        _mm_setcsr(csr | 0x8040);  // flush denormals to zero (FTZ | DAZ): Embree's advice
+#endif
+        Counters c;
+        for (size_t tile = range.begin(); tile != range.end(); ++tile) {
+          if (cancelled()) {
+            aborted = true;
+            break;
+          }
+          const uint32_t x0 = uint32_t(tile % tilesX) * kTile, y0 = uint32_t(tile / tilesX) * kTile;
+          for (uint32_t y = y0; y < std::min(y0 + kTile, H); ++y)
+            for (uint32_t x = x0; x < std::min(x0 + kTile, W); ++x) {
+              const size_t pixel = size_t(y) * W + x;
+              Rng rng(s.seed, pixel, sample);
+              float jx = 0.5f, jy = 0.5f;
+              if (s.jitter) {
+                jx = rng.next();
+                jy = rng.next();
+              }
+              const float sx = (float(x) + jx) / float(W) * 2 - 1, sy = (float(y) + jy) / float(H) * 2 - 1;
+              const glm::vec3 local(sx * aspect / f, -sy / f, -1.0f);  // inverse of CameraPose::projection
+              const float len = glm::length(local);
+              glm::vec3 direct(0), indirect(0);
+              tracer.path(camera.position, q * (local / len), nearPlane_ * len, rng, direct, indirect, c);
+              if (!finite(direct) || !finite(indirect)) {
+                direct = indirect = glm::vec3(0);
+                ++c.dropped;
+              }
+              float* out = &pass[pixel * 6];
+              for (int k = 0; k < 3; ++k) {
+                out[k] = direct[k];
+                out[3 + k] = indirect[k];
+              }
+            }
+        }
+        rays += c.rays;
+        dropped += c.dropped;
+#ifdef BOUNCE_HAVE_MXCSR
+        _mm_setcsr(csr);
+#endif
+      });
+    });
+    if (aborted) break;  // a partial pass is dropped: every pixel keeps the same sample count
+    for (size_t i = 0; i < pixels * 6; ++i) sum[i] += pass[i];
+    ++result.samples;
+    result.paths += pixels;
+    result.rays += rays;
+    result.droppedSamples += dropped;
+    if (progress) {
+      PathTraceProgress p;
+      p.samplesDone = result.samples;
+      p.samplesTotal = s.spp;
+      p.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      p.paths = result.paths;
+      p.rays = result.rays;
+      progress(p);
+    }
+  }
+  result.cancelled = result.samples < s.spp;
+
+  result.full = image::ImageRGBA32F(W, H);
+  result.direct = image::ImageRGBA32F(W, H);
+  result.indirect = image::ImageRGBA32F(W, H);
+  const double inv = result.samples ? 1.0 / double(result.samples) : 0.0;
+  for (size_t i = 0; i < pixels; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const float d = float(sum[i * 6 + k] * inv), ind = float(sum[i * 6 + 3 + k] * inv);
+      result.direct.pixels[i * 4 + k] = d;
+      result.indirect.pixels[i * 4 + k] = ind;
+      result.full.pixels[i * 4 + k] = d + ind;
+    }
+    result.direct.pixels[i * 4 + 3] = result.indirect.pixels[i * 4 + 3] = result.full.pixels[i * 4 + 3] = 1.0f;
+  }
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+}  // namespace bounce::pathtrace
