@@ -12,6 +12,11 @@
 // Entry value, channel c:  globalScale * scale_c * (q / 255)^2.
 // Codes encode the channel mean of an entry (square-root companding: fine steps for small
 // values); the per-block channel scales carry the block's colour.
+// compressMatrix() chooses: globalScale = largest entry / 1024 (scales stay far from the half
+// range's ends; no subnormal scales are written); codes from the mean, then twice the
+// least-squares scales for the codes (rows weighted by 1 / their row sum^2, i.e. for error
+// relative to each receiver) and the best code for those scales. Colour that varies inside a
+// block is the format's main error (the codes are exact to ~0.02 % in M x).
 #include <cstdint>
 #include <string>
 #include <vector>

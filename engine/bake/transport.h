@@ -4,9 +4,11 @@
 //   K bounces:  T_K = F (I + X + ... + X^(K-1))   (T_1 = F: light reflected once)
 //   infinite:   T   = F (I - X)^-1
 // so that H = T B0 and the total radiosity is B = B0 + rho * H. Dense, one matrix per colour
-// channel, computed in parallel with OpenBLAS (sgemm for the K products, LU for the
-// resolvent).
+// channel, fp32. Finite K: one chain T_1 = F, T_{k+1} = F + (F D_c) T_k, multi-threaded CSR x
+// dense products (sgemm when F has more than 25 % non-zeros). Infinite: LU of (I - X)^T with
+// OpenBLAS/LAPACK (T (I - X) = F), rejected when its condition estimate exceeds 1e6.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -42,5 +44,10 @@ std::vector<DenseRGB> transportMatrices(const SparseMatrix& F, const std::vector
 
 // "inf" or the number, for names and files.
 std::string bouncesName(int bounces);
+
+// Throws bounce::Error, prefixed with `what`, unless F is a well-formed square CSR matrix
+// (ascending columns, finite values >= 0) and albedo has one entry in [0,1]^3 per row.
+void validateTransportInputs(const SparseMatrix& F, const std::vector<glm::vec3>& albedo,
+                             const char* what);
 
 }  // namespace bounce::bake

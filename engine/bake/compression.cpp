@@ -1,0 +1,374 @@
+#include "engine/bake/compression.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <thread>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "engine/bake/reference.h"
+#include "engine/error.h"
+
+namespace bounce::bake {
+
+std::string compressionName(Compression c) {
+  switch (c) {
+    case Compression::None: return "none";
+    case Compression::Block8: return "block8";
+    case Compression::Block16: return "block16";
+  }
+  return "none";
+}
+
+Compression parseCompression(const std::string& s) {
+  for (Compression c : {Compression::None, Compression::Block8, Compression::Block16})
+    if (s == compressionName(c)) return c;
+  throw Error("compression '" + s + "': expected none, block8 or block16");
+}
+
+namespace {
+
+// IEEE half from float, rounding to nearest even; |f| <= 65504 and no NaN (the caller clamps).
+uint16_t floatToHalf(float f) {
+  uint32_t x;
+  std::memcpy(&x, &f, 4);
+  const uint32_t sign = (x >> 16) & 0x8000u, magnitude = x & 0x7fffffffu;
+  if (magnitude < 0x38800000u)  // below 2^-14: a half subnormal, in units of 2^-24
+    return uint16_t(sign | uint32_t(std::nearbyint(std::abs(f) * 16777216.0f)));
+  uint32_t h = (magnitude - 0x38000000u) >> 13;  // rebias 127 -> 15, 23 -> 10 mantissa bits
+  const uint32_t rest = magnitude & 0x1fffu;
+  if (rest > 0x1000u || (rest == 0x1000u && (h & 1u))) ++h;
+  return uint16_t(sign | h);
+}
+
+float halfToFloat(uint16_t h) {
+  const uint32_t sign = uint32_t(h & 0x8000u) << 16, exponent = (h >> 10) & 0x1fu, mantissa = h & 0x3ffu;
+  float magnitude;
+  if (exponent == 0)
+    magnitude = std::ldexp(float(mantissa), -24);
+  else if (exponent == 31)
+    magnitude = mantissa ? NAN : INFINITY;
+  else
+    magnitude = std::ldexp(float(mantissa | 0x400u), int(exponent) - 25);
+  uint32_t x;
+  std::memcpy(&x, &magnitude, 4);
+  x |= sign;
+  std::memcpy(&magnitude, &x, 4);
+  return magnitude;
+}
+
+constexpr float kHalfMax = 65504.0f;
+constexpr float kHalfMinNormal = 6.103515625e-05f;  // 2^-14
+// globalScale = largest entry / kScaleTop: the largest block's scales sit near kScaleTop,
+// with room above for least-squares scales that exceed the block maximum (colour channels
+// above the mean), and blocks down to 2^-14 / kScaleTop = 6e-8 of the largest entry keep full
+// half precision (smaller ones are negligible and stored as zero, so no half subnormals reach
+// the GPU).
+constexpr float kScaleTop = 1024.0f;
+
+void checkBlockSize(uint32_t b, const char* what) {
+  if (b != 8 && b != 16)
+    throw Error(std::string(what) + ": block size " + std::to_string(b) + ", expected 8 or 16");
+}
+
+unsigned threadCount(unsigned jobs) {
+  return jobs ? jobs : std::max(1u, std::thread::hardware_concurrency());
+}
+
+// One block's encoding: codes from the channel mean, then alternately the least-squares channel
+// scales for the codes (each block row weighted by 1 / its matrix row's magnitude squared, so
+// the error is small relative to each receiver's light, not only to the block's largest
+// entries) and the best code of each entry for those scales.
+class BlockEncoder {
+ public:
+  BlockEncoder(uint32_t b, float globalScale) : b_(b), g_(globalScale), q_(b * b) {}
+
+  // v: the block's entries (3 channels, B*B each, row-major, zero padded, >= 0); weight: one
+  // per block row. Writes wordsPerBlock words; false if the block is (numerically) zero.
+  bool encode(const float* v, const double* weight, uint32_t* words) {
+    const uint32_t bb = b_ * b_;
+    float largestMean = 0;
+    for (uint32_t e = 0; e < bb; ++e)
+      largestMean = std::max(largestMean, (v[e] + v[bb + e] + v[2 * bb + e]) / 3);
+    if (!(largestMean > 0)) return false;
+    for (uint32_t e = 0; e < bb; ++e) {
+      const float mean = (v[e] + v[bb + e] + v[2 * bb + e]) / 3;
+      q_[e] = uint8_t(std::lround(255.0 * std::sqrt(double(mean) / largestMean)));
+    }
+    float scale[3];
+    for (int round = 0; round < 3; ++round) {
+      fitScales(v, weight, scale);
+      if (round < 2) fitCodes(v, scale);
+    }
+    if (scale[0] == 0 && scale[1] == 0 && scale[2] == 0) return false;
+    words[0] = uint32_t(floatToHalf(scale[0])) | uint32_t(floatToHalf(scale[1])) << 16;
+    words[1] = uint32_t(floatToHalf(scale[2]));
+    for (uint32_t w = 0; w < bb / 4; ++w)
+      words[2 + w] = uint32_t(q_[4 * w]) | uint32_t(q_[4 * w + 1]) << 8 | uint32_t(q_[4 * w + 2]) << 16 |
+                     uint32_t(q_[4 * w + 3]) << 24;
+    return true;
+  }
+
+ private:
+  static double decoded(uint8_t q) {
+    const double t = q / 255.0;
+    return t * t;
+  }
+
+  // Weighted least squares per channel: g * scale_c = sum w u v_c / sum w u^2, rounded to half.
+  void fitScales(const float* v, const double* weight, float* scale) const {
+    for (int c = 0; c < 3; ++c) {
+      double uv = 0, uu = 0;
+      for (uint32_t i = 0; i < b_; ++i) {
+        double rowUv = 0, rowUu = 0;
+        for (uint32_t j = 0; j < b_; ++j) {
+          const double u = decoded(q_[i * b_ + j]);
+          rowUv += u * v[c * b_ * b_ + i * b_ + j];
+          rowUu += u * u;
+        }
+        uv += weight[i] * rowUv;
+        uu += weight[i] * rowUu;
+      }
+      float s = uu > 0 ? float(uv / uu / g_) : 0.0f;
+      s = std::min(std::max(s, 0.0f), kHalfMax);
+      if (s < kHalfMinNormal) s = 0;
+      scale[c] = halfToFloat(floatToHalf(s));
+    }
+  }
+
+  // Per entry: the code q minimising sum_c (g s_c u(q) - v_c)^2; the unconstrained optimum is
+  // u* = sum_c s_c v_c / (g sum_c s_c^2), and the best code is one of the two around sqrt(u*).
+  void fitCodes(const float* v, const float* scale) {
+    const double a[3] = {double(g_) * scale[0], double(g_) * scale[1], double(g_) * scale[2]};
+    const double aa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    if (!(aa > 0)) return;
+    const uint32_t bb = b_ * b_;
+    for (uint32_t e = 0; e < bb; ++e) {
+      const double best = (a[0] * v[e] + a[1] * v[bb + e] + a[2] * v[2 * bb + e]) / aa;
+      const double t = 255.0 * std::sqrt(std::max(best, 0.0));
+      const int low = std::min(254, int(t));
+      double errLow = 0, errHigh = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double dl = a[c] * decoded(uint8_t(low)) - v[c * bb + e];
+        const double dh = a[c] * decoded(uint8_t(low + 1)) - v[c * bb + e];
+        errLow += dl * dl;
+        errHigh += dh * dh;
+      }
+      q_[e] = uint8_t(errHigh < errLow ? low + 1 : low);
+    }
+  }
+
+  uint32_t b_;
+  float g_;
+  std::vector<uint8_t> q_;
+};
+
+void checkDense(const DenseRGB& m, const char* what) {
+  const size_t nn = size_t(m.n) * m.n;
+  for (int c = 0; c < 3; ++c)
+    if (m.channel[c].size() != nn)
+      throw Error(std::string(what) + ": a " + std::to_string(m.n) + " x " + std::to_string(m.n) +
+                  " matrix with " + std::to_string(m.channel[c].size()) + " entries in channel " +
+                  std::to_string(c));
+}
+
+void checkCompressed(const CompressedMatrix& m, const char* what) {
+  checkBlockSize(m.blockSize, what);
+  const std::string where = std::string(what) + ": compressed matrix ";
+  if (m.blockRows != (uint64_t(m.n) + m.blockSize - 1) / m.blockSize)
+    throw Error(where + "has " + std::to_string(m.blockRows) + " block rows for " + std::to_string(m.n) +
+                " patches in blocks of " + std::to_string(m.blockSize));
+  if (!std::isfinite(m.globalScale) || m.globalScale <= 0)
+    throw Error(where + "has global scale " + std::to_string(m.globalScale));
+  if (m.blockRowStart.size() != size_t(m.blockRows) + 1 || m.blockRowStart.front() != 0 ||
+      m.blockRowStart.back() != m.blockColumn.size() ||
+      m.blockData.size() != m.blockColumn.size() * uint64_t(m.wordsPerBlock()))
+    throw Error(where + "has inconsistent block tables");
+  for (uint32_t r = 0; r < m.blockRows; ++r) {
+    if (m.blockRowStart[r] > m.blockRowStart[r + 1]) throw Error(where + "has block rows out of order");
+    for (uint32_t k = m.blockRowStart[r]; k < m.blockRowStart[r + 1]; ++k)
+      if (m.blockColumn[k] >= m.blockRows)
+        throw Error(where + "has block column " + std::to_string(m.blockColumn[k]) + " of " +
+                    std::to_string(m.blockRows));
+  }
+}
+
+}  // namespace
+
+CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs) {
+  checkBlockSize(blockSize, "compress");
+  checkDense(m, "compress");
+  const uint32_t n = m.n, b = blockSize, rows = (n + b - 1) / b;
+  CompressedMatrix out;
+  out.n = n;
+  out.blockSize = b;
+  out.blockRows = rows;
+  tbb::task_arena arena{int(threadCount(jobs))};
+
+  // Largest entry and each row's magnitude (sum of its channel means: a receiver's light for
+  // a uniform input).
+  std::vector<double> rowMagnitude(n);
+  float largest = 0, smallest = 0;
+  bool finite = true;
+  arena.execute([&] {
+    struct Extremes {
+      float largest = 0, smallest = 0;
+      bool finite = true;
+    };
+    std::vector<Extremes> rowExtremes(n);
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, n, 64), [&](const tbb::blocked_range<uint32_t>& r) {
+      for (uint32_t i = r.begin(); i < r.end(); ++i) {
+        Extremes e;
+        double sum = 0;
+        for (int c = 0; c < 3; ++c)
+          for (uint32_t j = 0; j < n; ++j) {
+            const float v = m.channel[c][size_t(i) * n + j];
+            e.finite = e.finite && std::isfinite(v);
+            e.largest = std::max(e.largest, v);
+            e.smallest = std::min(e.smallest, v);
+            sum += std::max(v, 0.0f);
+          }
+        rowMagnitude[i] = sum / 3;
+        rowExtremes[i] = e;
+      }
+    });
+    for (const Extremes& e : rowExtremes) {
+      largest = std::max(largest, e.largest);
+      smallest = std::min(smallest, e.smallest);
+      finite = finite && e.finite;
+    }
+  });
+  if (!finite) throw Error("compress: the matrix has non-finite entries");
+  // Entries are >= 0 (a sum of non-negative light paths); rounding can leave tiny negatives,
+  // which become zero. Anything larger is not a transport matrix.
+  if (smallest < -1e-5f * largest)
+    throw Error("compress: the matrix has an entry " + std::to_string(smallest) +
+                " < 0 (largest " + std::to_string(largest) + ")");
+  out.globalScale = largest > 0 ? largest / kScaleTop : 1.0f;
+  double meanMagnitude = 0;
+  for (double r : rowMagnitude) meanMagnitude += r;
+  meanMagnitude = n ? meanMagnitude / n : 0;
+
+  const uint32_t words = out.wordsPerBlock();
+  std::vector<std::vector<uint32_t>> rowColumns(rows), rowWords(rows);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, rows, 1), [&](const tbb::blocked_range<uint32_t>& r) {
+      BlockEncoder encoder(b, out.globalScale);
+      std::vector<float> v(3 * b * b);
+      std::vector<double> weight(b);
+      std::vector<uint32_t> blockWords(words);
+      for (uint32_t br = r.begin(); br < r.end(); ++br) {
+        for (uint32_t i = 0; i < b; ++i) {
+          const uint32_t row = br * b + i;
+          // Rows far below the mean would get all the precision: floor them at 1e-3 of it.
+          const double magnitude = row < n ? std::max(rowMagnitude[row], 1e-3 * meanMagnitude) : 0.0;
+          weight[i] = magnitude > 0 ? 1.0 / (magnitude * magnitude) : 0.0;
+        }
+        for (uint32_t bc = 0; bc < rows; ++bc) {
+          bool any = false;
+          for (int c = 0; c < 3; ++c)
+            for (uint32_t i = 0; i < b; ++i)
+              for (uint32_t j = 0; j < b; ++j) {
+                const uint32_t row = br * b + i, col = bc * b + j;
+                const float x =
+                    row < n && col < n ? std::max(m.channel[c][size_t(row) * n + col], 0.0f) : 0.0f;
+                v[(c * b + i) * b + j] = x;
+                any = any || x > 0;
+              }
+          if (!any || !encoder.encode(v.data(), weight.data(), blockWords.data())) continue;
+          rowColumns[br].push_back(bc);
+          rowWords[br].insert(rowWords[br].end(), blockWords.begin(), blockWords.end());
+        }
+      }
+    });
+  });
+  out.blockRowStart.assign(1, 0);
+  for (uint32_t br = 0; br < rows; ++br) {
+    out.blockColumn.insert(out.blockColumn.end(), rowColumns[br].begin(), rowColumns[br].end());
+    out.blockData.insert(out.blockData.end(), rowWords[br].begin(), rowWords[br].end());
+    out.blockRowStart.push_back(uint32_t(out.blockColumn.size()));
+  }
+  return out;
+}
+
+DenseRGB decompressMatrix(const CompressedMatrix& m) {
+  checkCompressed(m, "decompress");
+  const uint32_t n = m.n, b = m.blockSize;
+  DenseRGB out;
+  out.n = n;
+  for (auto& ch : out.channel) ch.assign(size_t(n) * n, 0.0f);
+  for (uint32_t br = 0; br < m.blockRows; ++br)
+    for (uint32_t k = m.blockRowStart[br]; k < m.blockRowStart[br + 1]; ++k) {
+      const uint32_t* words = m.blockData.data() + uint64_t(k) * m.wordsPerBlock();
+      const float scale[3] = {halfToFloat(uint16_t(words[0])), halfToFloat(uint16_t(words[0] >> 16)),
+                              halfToFloat(uint16_t(words[1]))};
+      for (uint32_t i = 0; i < b; ++i)
+        for (uint32_t j = 0; j < b; ++j) {
+          const uint32_t row = br * b + i, col = m.blockColumn[k] * b + j, e = i * b + j;
+          if (row >= n || col >= n) continue;
+          const float t = float((words[2 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0f;
+          for (int c = 0; c < 3; ++c)
+            out.channel[c][size_t(row) * n + col] = m.globalScale * scale[c] * (t * t);
+        }
+    }
+  return out;
+}
+
+std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<glm::vec3>& x) {
+  checkCompressed(m, "multiply");
+  if (x.size() != m.n)
+    throw Error("multiply: a vector of " + std::to_string(x.size()) + " entries for a compressed " +
+                std::to_string(m.n) + " x " + std::to_string(m.n) + " matrix");
+  const uint32_t n = m.n, b = m.blockSize;
+  std::vector<glm::dvec3> y(n, glm::dvec3(0.0));
+  for (uint32_t br = 0; br < m.blockRows; ++br)
+    for (uint32_t k = m.blockRowStart[br]; k < m.blockRowStart[br + 1]; ++k) {
+      const uint32_t* words = m.blockData.data() + uint64_t(k) * m.wordsPerBlock();
+      const glm::dvec3 scale = double(m.globalScale) * glm::dvec3(halfToFloat(uint16_t(words[0])),
+                                                                  halfToFloat(uint16_t(words[0] >> 16)),
+                                                                  halfToFloat(uint16_t(words[1])));
+      for (uint32_t i = 0; i < b && br * b + i < n; ++i) {
+        glm::dvec3 sum(0.0);
+        for (uint32_t j = 0; j < b; ++j) {
+          const uint32_t col = m.blockColumn[k] * b + j, e = i * b + j;
+          if (col >= n) break;
+          const double t = double((words[2 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0;
+          sum += (t * t) * glm::dvec3(x[col]);
+        }
+        y[br * b + i] += scale * sum;
+      }
+    }
+  return y;
+}
+
+CompressionError measureCompressionError(const CompressedMatrix& compressed, const DenseRGB& exact,
+                                         const std::vector<std::vector<glm::vec3>>& inputs) {
+  if (compressed.n != exact.n)
+    throw Error("compression error: a compressed " + std::to_string(compressed.n) + " x " +
+                std::to_string(compressed.n) + " matrix against an exact " + std::to_string(exact.n) +
+                " x " + std::to_string(exact.n) + " one");
+  CompressionError result;
+  uint64_t count = 0;
+  for (const auto& x : inputs) {
+    const std::vector<glm::dvec3> y = multiply(exact, x), approx = multiply(compressed, x);
+    auto norm1 = [](const glm::dvec3& v) { return std::abs(v.x) + std::abs(v.y) + std::abs(v.z); };
+    double mean = 0;
+    for (const auto& v : y) mean += norm1(v);
+    mean = y.empty() ? 0 : mean / double(y.size());
+    for (size_t i = 0; i < y.size(); ++i) {
+      const double difference = norm1(approx[i] - y[i]);
+      // DBL_MIN keeps an all-zero exact result finite: any difference then reads as huge.
+      const double e = difference == 0 ? 0.0 : difference / std::max({norm1(y[i]), 1e-3 * mean, 1e-300});
+      result.mean += e;
+      result.max = std::max(result.max, e);
+      ++count;
+    }
+  }
+  if (count) result.mean /= double(count);
+  return result;
+}
+
+}  // namespace bounce::bake

@@ -1,0 +1,404 @@
+// Block compression of transport matrices: the documented format bit for bit (a hand-built
+// block, the words of an encoded one), empty blocks skipped, the size ratio, and the error of
+// the compressed indirect light on the transport matrix of a synthetic closed box.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <random>
+
+#include "engine/bake/compression.h"
+#include "engine/bake/reference.h"
+#include "engine/bake/transport.h"
+#include "engine/error.h"
+
+using namespace bounce;
+using namespace bounce::bake;
+
+namespace {
+
+DenseRGB zeroMatrix(uint32_t n) {
+  DenseRGB m;
+  m.n = n;
+  for (auto& c : m.channel) c.assign(size_t(n) * n, 0.0f);
+  return m;
+}
+
+void set(DenseRGB& m, uint32_t i, uint32_t j, glm::vec3 v) {
+  for (int c = 0; c < 3; ++c) m.channel[c][size_t(i) * m.n + j] = v[c];
+}
+
+// Entries of random magnitude (a factor of 10) with one colour and a 2 % colour noise.
+DenseRGB randomDense(uint32_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> magnitude(0.1f, 1.0f), noise(-0.02f, 0.02f);
+  DenseRGB m = zeroMatrix(n);
+  const glm::vec3 colour(1.0f, 0.8f, 0.6f);
+  for (size_t k = 0; k < size_t(n) * n; ++k) {
+    const float v = magnitude(rng) * 1e-3f;
+    for (int c = 0; c < 3; ++c) m.channel[c][k] = v * colour[c] * (1.0f + noise(rng));
+  }
+  return m;
+}
+
+std::vector<glm::vec3> randomVector(uint32_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<glm::vec3> v(n);
+  for (auto& x : v) x = glm::vec3(u(rng), u(rng), u(rng));
+  return v;
+}
+
+float halfToFloatReference(uint16_t h) {  // normal halves only, which is all the tests use
+  const float magnitude = std::ldexp(1.0f + float(h & 0x3ff) / 1024.0f, int((h >> 10) & 0x1f) - 15);
+  return (h & 0x8000) ? -magnitude : magnitude;
+}
+
+// The transport matrix of a closed box: g x g patches on each inward face of the unit cube,
+// Morton order of the centres (like buildPatches), point-to-disk form factors (no singularity
+// at the edges) normalised to rows of 1, and albedos with a texture-like variation:
+// `saturated` gives Cornell-box walls (red left, green right), otherwise mild colours like
+// Sponza's averaged textures.
+struct Box {
+  SparseMatrix F;
+  std::vector<glm::vec3> albedo;
+  std::vector<glm::dvec3> centre, normal;
+};
+
+Box closedBox(int g, bool saturated) {
+  struct Patch {
+    glm::dvec3 centre, normal;
+    int face;
+    double u, v;
+    uint64_t morton;
+  };
+  auto spread = [](uint64_t x) {
+    uint64_t r = 0;
+    for (int b = 0; b < 10; ++b) r |= ((x >> b) & 1u) << (3 * b);
+    return r;
+  };
+  std::vector<Patch> patches;
+  for (int face = 0; face < 6; ++face) {
+    const int axis = face / 2;
+    const double side = face % 2;
+    for (int a = 0; a < g; ++a)
+      for (int b = 0; b < g; ++b) {
+        Patch p{};
+        p.u = (a + 0.5) / g;
+        p.v = (b + 0.5) / g;
+        p.centre[axis] = side;
+        p.centre[(axis + 1) % 3] = p.u;
+        p.centre[(axis + 2) % 3] = p.v;
+        p.normal[axis] = side > 0 ? -1.0 : 1.0;
+        p.face = face;
+        const glm::u64vec3 q(p.centre * 1023.0);
+        p.morton = spread(q.x) | spread(q.y) << 1 | spread(q.z) << 2;
+        patches.push_back(p);
+      }
+  }
+  std::stable_sort(patches.begin(), patches.end(),
+                   [](const Patch& a, const Patch& b) { return a.morton < b.morton; });
+  Box box;
+  const size_t n = patches.size();
+  const double area = 1.0 / (double(g) * g);
+  for (const Patch& p : patches) {
+    box.centre.push_back(p.centre);
+    box.normal.push_back(p.normal);
+    glm::vec3 base = saturated ? glm::vec3(0.725f, 0.71f, 0.68f) : glm::vec3(0.65f, 0.6f, 0.55f);
+    if (p.face == 0) base = saturated ? glm::vec3(0.63f, 0.065f, 0.05f) : glm::vec3(0.6f, 0.5f, 0.4f);
+    if (p.face == 1) base = saturated ? glm::vec3(0.14f, 0.45f, 0.09f) : glm::vec3(0.45f, 0.5f, 0.6f);
+    box.albedo.push_back(base * float(0.8 + 0.2 * std::sin(17.0 * p.u) * std::cos(11.0 * p.v)));
+  }
+  box.F.rows = box.F.cols = uint32_t(n);
+  box.F.rowStart.push_back(0);
+  std::vector<double> row(n);
+  for (size_t i = 0; i < n; ++i) {
+    double sum = 0;
+    for (size_t j = 0; j < n; ++j) {
+      row[j] = 0;
+      const glm::dvec3 d = patches[j].centre - patches[i].centre;
+      const double r2 = glm::dot(d, d);
+      const double ci = glm::dot(patches[i].normal, d), cj = -glm::dot(patches[j].normal, d);
+      if (patches[i].face == patches[j].face || ci <= 0 || cj <= 0) continue;
+      sum += row[j] = ci * cj / r2 * area / (M_PI * r2 + area);
+    }
+    for (size_t j = 0; j < n; ++j)
+      if (row[j] > 0) {
+        box.F.column.push_back(uint32_t(j));
+        box.F.value.push_back(float(row[j] / sum));
+      }
+    box.F.rowStart.push_back(box.F.value.size());
+  }
+  return box;
+}
+
+// Primary radiosity from a point light under the ceiling: albedo * cos / r^2.
+std::vector<glm::vec3> lightInput(const Box& box) {
+  std::vector<glm::vec3> B0(box.centre.size());
+  for (size_t i = 0; i < B0.size(); ++i) {
+    const glm::dvec3 d = glm::dvec3(0.5, 0.95, 0.5) - box.centre[i];
+    const double r2 = glm::dot(d, d);
+    B0[i] = box.albedo[i] * float(std::max(glm::dot(box.normal[i], d), 0.0) / (r2 * std::sqrt(r2)));
+  }
+  return B0;
+}
+
+}  // namespace
+
+TEST(Compression, Names) {
+  for (Compression c : {Compression::None, Compression::Block8, Compression::Block16})
+    EXPECT_EQ(parseCompression(compressionName(c)), c);
+  EXPECT_EQ(compressionName(Compression::Block8), "block8");
+  try {
+    parseCompression("block32");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'block32'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parseCompression(""), Error);
+}
+
+TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
+  // 20 patches in blocks of 8: 3 block rows, the last padded. Two blocks: (0, 2) and (2, 1).
+  CompressedMatrix m;
+  m.n = 20;
+  m.blockSize = 8;
+  m.blockRows = 3;
+  m.globalScale = 0.25f;
+  m.blockRowStart = {0, 1, 1, 2};
+  m.blockColumn = {2, 1};
+  const uint16_t red = 0x3C00, green = 0x3800, blue = 0x4000;  // 1, 0.5, 2
+  const uint16_t red2 = 0x4200, green2 = 0x3400, blue2 = 0x3555;  // 3, 0.25, 0.333
+  auto codeOf = [](uint32_t block, uint32_t i, uint32_t j) {
+    return uint8_t((block * 97 + i * 8 + j * 3 + 1) & 0xff);
+  };
+  for (uint32_t block = 0; block < 2; ++block) {
+    m.blockData.push_back(block == 0 ? uint32_t(red) | uint32_t(green) << 16
+                                     : uint32_t(red2) | uint32_t(green2) << 16);
+    m.blockData.push_back(block == 0 ? blue : blue2);
+    for (uint32_t w = 0; w < 16; ++w) {
+      uint32_t word = 0;
+      for (uint32_t b = 0; b < 4; ++b) {
+        const uint32_t e = 4 * w + b;  // row-major, least significant byte first
+        word |= uint32_t(codeOf(block, e / 8, e % 8)) << (8 * b);
+      }
+      m.blockData.push_back(word);
+    }
+  }
+  ASSERT_EQ(m.blockData.size(), 2u * m.wordsPerBlock());
+  EXPECT_EQ(m.bytes(), 4u * (4 + 2 + 36));
+
+  const DenseRGB d = decompressMatrix(m);
+  ASSERT_EQ(d.n, 20u);
+  const uint16_t scales[2][3] = {{red, green, blue}, {red2, green2, blue2}};
+  for (uint32_t i = 0; i < 20; ++i)
+    for (uint32_t j = 0; j < 20; ++j)
+      for (int c = 0; c < 3; ++c) {
+        int block = -1;
+        if (i < 8 && j >= 16) block = 0;
+        if (i >= 16 && j >= 8 && j < 16) block = 1;
+        double expected = 0;
+        if (block >= 0) {
+          const double q = codeOf(block, i % 8, j % 8);
+          expected = 0.25 * halfToFloatReference(scales[block][c]) * (q / 255) * (q / 255);
+        }
+        ASSERT_NEAR(d.at(c, i, j), expected, 1e-6 * expected) << i << ", " << j << ", channel " << c;
+      }
+  // multiply() reads the same format.
+  const std::vector<glm::vec3> x = randomVector(20, 1);
+  const std::vector<glm::dvec3> y = multiply(m, x), yd = multiply(d, x);
+  for (uint32_t i = 0; i < 20; ++i)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(y[i][c], yd[i][c], 1e-6 * std::abs(yd[i][c]) + 1e-12);
+}
+
+TEST(Compression, EncodedWordsFollowTheFormat) {
+  // One entry (1, 5) of colour (2, 1, 0.5) * 0.01 in a 16 x 16 matrix, blocks of 8.
+  DenseRGB m = zeroMatrix(16);
+  set(m, 1, 5, glm::vec3(2.0f, 1.0f, 0.5f) * 0.01f);
+  set(m, 9, 10, glm::vec3(0.01f));  // block (1, 1): grey
+  const CompressedMatrix c = compressMatrix(m, 8, 1);
+  ASSERT_EQ(c.blockCount(), 2u);
+  EXPECT_EQ(c.blockRowStart, (std::vector<uint32_t>{0, 1, 2}));
+  EXPECT_EQ(c.blockColumn, (std::vector<uint32_t>{0, 1}));
+  const uint32_t* b0 = c.blockData.data();
+  // The entry is the block's largest: code 255 at byte 1 of word 2 + (1 * 8 + 5) / 4 = 5.
+  for (uint32_t w = 2; w < 18; ++w) EXPECT_EQ(b0[w], w == 5 ? 0xFFu << 8 : 0u) << "word " << w;
+  const float s[3] = {halfToFloatReference(uint16_t(b0[0])), halfToFloatReference(uint16_t(b0[0] >> 16)),
+                      halfToFloatReference(uint16_t(b0[1]))};
+  EXPECT_EQ(b0[1] >> 16, 0u);
+  EXPECT_NEAR(c.globalScale * s[0], 0.02f, 0.02f * 1e-3f);
+  EXPECT_NEAR(c.globalScale * s[1], 0.01f, 0.01f * 1e-3f);
+  EXPECT_NEAR(c.globalScale * s[2], 0.005f, 0.005f * 1e-3f);
+  const uint32_t* b1 = b0 + c.wordsPerBlock();  // entry (1, 2) of block (1, 1): word 2 + 10/4, byte 2
+  for (uint32_t w = 2; w < 18; ++w) EXPECT_EQ(b1[w], w == 4 ? 0xFFu << 16 : 0u) << "word " << w;
+  EXPECT_EQ(b1[0] & 0xffff, b1[0] >> 16);  // grey: equal scales
+  EXPECT_EQ(b1[0] & 0xffff, b1[1]);
+}
+
+TEST(Compression, SkipsEmptyBlocks) {
+  DenseRGB m = zeroMatrix(64);  // 4 x 4 blocks of 16
+  set(m, 0, 0, glm::vec3(1.0f));
+  set(m, 20, 60, glm::vec3(0.5f, 0.0f, 0.0f));
+  set(m, 63, 63, glm::vec3(0.0f, 0.0f, 1e-3f));
+  set(m, 40, 10, glm::vec3(-1e-9f));  // a rounding residue: zero, its block skipped
+  const CompressedMatrix c = compressMatrix(m, 16, 2);
+  EXPECT_EQ(c.blockCount(), 3u);
+  EXPECT_EQ(c.blockRowStart, (std::vector<uint32_t>{0, 1, 2, 2, 3}));
+  EXPECT_EQ(c.blockColumn, (std::vector<uint32_t>{0, 3, 3}));
+  EXPECT_EQ(c.bytes(), 4u * (5 + 3 + 3 * 66));
+  const DenseRGB d = decompressMatrix(c);
+  EXPECT_NEAR(d.at(0, 20, 60), 0.5f, 1e-3f);
+  EXPECT_EQ(d.at(1, 20, 60), 0.0f);
+  EXPECT_NEAR(d.at(2, 63, 63), 1e-3f, 1e-6f);
+  EXPECT_EQ(d.at(0, 40, 10), 0.0f);
+
+  const CompressedMatrix empty = compressMatrix(zeroMatrix(40), 8, 2);
+  EXPECT_EQ(empty.blockCount(), 0u);
+  EXPECT_EQ(empty.blockRowStart, std::vector<uint32_t>(6, 0));
+  const DenseRGB zero = decompressMatrix(empty);
+  EXPECT_EQ(zero.channel[1], std::vector<float>(1600, 0.0f));
+}
+
+TEST(Compression, DenseMatrixIsTenTimesSmaller) {
+  const DenseRGB m = randomDense(256, 3);
+  for (uint32_t b : {8u, 16u}) {
+    const CompressedMatrix c = compressMatrix(m, b, 2);
+    EXPECT_EQ(c.blockCount(), uint64_t(256 / b) * (256 / b));
+    const double ratio = double(m.bytes()) / double(c.bytes());
+    EXPECT_GE(ratio, 10.0) << "block" << b;
+    // Entry errors: the 8-bit codes and the colour noise the per-block scales cannot follow.
+    const DenseRGB d = decompressMatrix(c);
+    double sumError = 0, sum = 0;
+    for (int ch = 0; ch < 3; ++ch)
+      for (size_t k = 0; k < m.channel[ch].size(); ++k) {
+        sumError += std::abs(d.channel[ch][k] - m.channel[ch][k]);
+        sum += m.channel[ch][k];
+      }
+    EXPECT_LT(sumError / sum, 0.02) << "block" << b;
+    const CompressionError e = measureCompressionError(c, m, {randomVector(256, 4)});
+    EXPECT_LT(e.mean, 0.002) << "block" << b;  // random entry errors average out in M x
+    std::printf("dense 256 x 256, block%u: %.2fx smaller, entries %.3f %% off, M x mean %.4f %%\n", b, ratio,
+                100 * sumError / sum, 100 * e.mean);
+  }
+}
+
+TEST(Compression, MultiplyEqualsDecompressThenMultiply) {
+  const Box box = closedBox(6, true);
+  const DenseRGB T = transportMatrices(box.F, box.albedo, {kInfiniteBounces}, 2)[0];
+  const std::vector<glm::vec3> x = randomVector(T.n, 5);
+  for (uint32_t b : {8u, 16u}) {
+    const CompressedMatrix c = compressMatrix(T, b, 2);
+    const std::vector<glm::dvec3> y = multiply(c, x), yd = multiply(decompressMatrix(c), x);
+    for (uint32_t i = 0; i < T.n; ++i)
+      for (int ch = 0; ch < 3; ++ch) ASSERT_NEAR(y[i][ch], yd[i][ch], 1e-6 * yd[i][ch]);
+    // Same result whatever the thread count.
+    const CompressedMatrix c1 = compressMatrix(T, b, 1);
+    EXPECT_EQ(c1.blockData, c.blockData);
+    EXPECT_EQ(c1.globalScale, c.globalScale);
+  }
+}
+
+TEST(Compression, IndirectLightErrorOnClosedBox) {
+  // The bound of the format: codes carry the entry, the per-block scales the colour. Mild
+  // colours (Sponza-like): mean error below 1 %. Saturated Cornell walls: the colour of an
+  // entry varies inside a block (receivers nearer the red wall are redder), about 2.5 % mean.
+  // Measured at 864 patches (block8 / block16): mild 0.76 / 0.87 % mean, 2.5 / 2.5 % max for
+  // random B0; saturated 2.3 / 2.6 % mean, 8.8 / 9.7 % max.
+  struct Bound {
+    bool saturated;
+    double mean, max;
+  };
+  for (const Bound& bound : {Bound{false, 0.01, 0.05}, Bound{true, 0.03, 0.2}}) {
+    const Box box = closedBox(12, bound.saturated);
+    const DenseRGB T = transportMatrices(box.F, box.albedo, {kInfiniteBounces}, 2)[0];
+    for (uint32_t b : {8u, 16u}) {
+      const CompressedMatrix c = compressMatrix(T, b, 2);
+      EXPECT_GE(double(T.bytes()) / double(c.bytes()), 10.0);
+      for (int input = 0; input < 2; ++input) {
+        const CompressionError e =
+            measureCompressionError(c, T, {input ? lightInput(box) : randomVector(T.n, 6)});
+        const char* name = input ? "point light" : "random";
+        std::printf("box %u patches, %s, block%u, %s B0: mean %.3f %%, max %.3f %%\n", T.n,
+                    bound.saturated ? "saturated" : "mild", b, name, 100 * e.mean, 100 * e.max);
+        EXPECT_LT(e.mean, bound.mean) << name << ", block" << b;
+        EXPECT_LT(e.max, bound.max) << name << ", block" << b;
+        EXPECT_GT(e.mean, 0.0);
+      }
+    }
+  }
+}
+
+TEST(Compression, ErrorMeasureFollowsItsDefinition) {
+  // A 2 x 2 matrix whose compression is exact except for a known entry.
+  DenseRGB exact = zeroMatrix(2);
+  set(exact, 0, 0, glm::vec3(1.0f));
+  set(exact, 1, 1, glm::vec3(1.0f));
+  const CompressedMatrix c = compressMatrix(exact, 8, 1);
+  const std::vector<glm::vec3> x = {glm::vec3(1.0f), glm::vec3(1.0f)};
+  EXPECT_EQ(measureCompressionError(c, exact, {x}).max, 0.0);
+  DenseRGB other = exact;
+  set(other, 1, 1, glm::vec3(1.25f));  // y_1 = 3.75 exact, 3 compressed: e = 0.75 / 3.75
+  const CompressionError e = measureCompressionError(c, other, {x});
+  EXPECT_NEAR(e.max, 0.2, 1e-6);
+  EXPECT_NEAR(e.mean, 0.1, 1e-6);
+  // A patch far darker than the mean is measured against 1e-3 of the mean.
+  DenseRGB dark = exact;
+  set(dark, 1, 1, glm::vec3(1e-9f));
+  const CompressedMatrix cd = compressMatrix(dark, 8, 1);
+  EXPECT_LT(measureCompressionError(cd, dark, {x}).max, 1e-3);
+  EXPECT_THROW(measureCompressionError(c, zeroMatrix(3), {x}), Error);
+}
+
+TEST(Compression, BadArgumentsThrow) {
+  const DenseRGB m = randomDense(20, 1);
+  for (uint32_t b : {0u, 4u, 12u, 32u}) EXPECT_THROW(compressMatrix(m, b), Error) << b;
+  DenseRGB broken = m;
+  broken.channel[2].resize(10);
+  EXPECT_THROW(compressMatrix(broken, 8), Error);
+  DenseRGB nan = m;
+  nan.channel[0][7] = NAN;
+  EXPECT_THROW(compressMatrix(nan, 8), Error);
+  DenseRGB negative = m;
+  negative.channel[1][3] = -0.5f;
+  EXPECT_THROW(compressMatrix(negative, 8), Error);
+
+  const CompressedMatrix good = compressMatrix(m, 8, 1);
+  auto expectBroken = [&](auto change) {
+    CompressedMatrix c = good;
+    change(c);
+    EXPECT_THROW(decompressMatrix(c), Error);
+    EXPECT_THROW(multiply(c, randomVector(20, 2)), Error);
+  };
+  expectBroken([](CompressedMatrix& c) { c.blockSize = 4; });
+  expectBroken([](CompressedMatrix& c) { c.blockRows = 2; });
+  expectBroken([](CompressedMatrix& c) { c.blockRowStart.pop_back(); });
+  expectBroken([](CompressedMatrix& c) { c.blockColumn[1] = 3; });
+  expectBroken([](CompressedMatrix& c) { c.blockData.pop_back(); });
+  expectBroken([](CompressedMatrix& c) { c.globalScale = NAN; });
+  expectBroken([](CompressedMatrix& c) { std::swap(c.blockRowStart[1], c.blockRowStart[2]); });
+  EXPECT_THROW(multiply(good, randomVector(19, 2)), Error);
+}
+
+// Numbers for the report (not run by default): --gtest_also_run_disabled_tests.
+TEST(Compression, DISABLED_LargeBox) {
+  for (bool saturated : {true, false}) {
+    const Box box = closedBox(26, saturated);
+    TransportStats stats;
+    const DenseRGB T = transportMatrices(box.F, box.albedo, {kInfiniteBounces}, 2, {}, &stats)[0];
+    std::vector<glm::vec3> spot(T.n, glm::vec3(0.0f));
+    spot[T.n / 3] = glm::vec3(10.0f);
+    for (uint32_t b : {8u, 16u}) {
+      const CompressedMatrix c = compressMatrix(T, b, 2);
+      std::printf("box %u patches (%s), block%u: %.2fx smaller\n", T.n, saturated ? "saturated" : "mild", b,
+                  double(T.bytes()) / double(c.bytes()));
+      const char* names[3] = {"random", "light", "spot"};
+      const std::vector<glm::vec3> inputs[3] = {randomVector(T.n, 6), lightInput(box), spot};
+      for (int k = 0; k < 3; ++k) {
+        const CompressionError e = measureCompressionError(c, T, {inputs[k]});
+        std::printf("  %-6s B0: mean %.3f %%, max %.3f %%\n", names[k], 100 * e.mean, 100 * e.max);
+      }
+    }
+  }
+}
