@@ -6,6 +6,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <memory>
 
@@ -26,6 +27,14 @@ namespace {
 
 std::atomic<bool> g_interrupted{false};
 void onSignal(int) { g_interrupted = true; }
+
+// CPU time of the whole process (all threads): on a shared machine the wall clock also counts
+// other programs' turns, so speeds are given per CPU second as well.
+double cpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 double nowMs() {
   using namespace std::chrono;
@@ -119,7 +128,9 @@ int run(const reference::Options& o) {
   std::signal(SIGINT, onSignal);
   pathtrace::ProgressFn progress;
   if (!o.quiet) progress = progressBar;
+  const double cpuStart = cpuSeconds();
   const pathtrace::PathTraceResult r = tracer.render(pose, lights, settings, progress, &g_interrupted);
+  const double cpu = cpuSeconds() - cpuStart;
   if (!o.quiet) std::fprintf(stderr, "\n");
   std::signal(SIGINT, SIG_DFL);
 
@@ -151,6 +162,8 @@ int run(const reference::Options& o) {
   j["exposure"] = o.exposure;
   j["bvhMs"] = buildMs;
   j["renderSeconds"] = r.seconds;
+  j["renderCpuSeconds"] = cpu;
+  j["samplesPerCpuSecond"] = cpu > 0 ? double(r.paths) / cpu : 0.0;
   j["samplesPerSecond"] = r.samplesPerSecond();
   j["raysPerSecond"] = r.seconds > 0 ? double(r.rays) / r.seconds : 0.0;
   j["droppedSamples"] = r.droppedSamples;
@@ -159,8 +172,9 @@ int run(const reference::Options& o) {
     if (!out) throw Error((o.outDir / "reference.json").string() + ": cannot write");
     out << j.dump(2) << "\n";
   }
-  std::printf("%u spp in %.2f s: %.2f M samples/s, %.2f M rays/s\n", r.samples, r.seconds,
-              r.samplesPerSecond() * 1e-6, r.seconds > 0 ? double(r.rays) / r.seconds * 1e-6 : 0.0);
+  std::printf("%u spp in %.2f s: %.2f M samples/s, %.2f M rays/s (%.2f CPU s: %.2f M samples, %.2f M rays per CPU s)\n",
+              r.samples, r.seconds, r.samplesPerSecond() * 1e-6, r.seconds > 0 ? double(r.rays) / r.seconds * 1e-6 : 0.0,
+              cpu, cpu > 0 ? double(r.paths) / cpu * 1e-6 : 0.0, cpu > 0 ? double(r.rays) / cpu * 1e-6 : 0.0);
   if (r.droppedSamples) std::fprintf(stderr, "warning: %llu non-finite samples dropped\n", (unsigned long long)r.droppedSamples);
   std::printf("wrote %s/reference{,_direct,_indirect}.{exr,png} and reference.json\n", o.outDir.string().c_str());
   if (r.cancelled) {

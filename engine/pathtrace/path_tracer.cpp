@@ -36,7 +36,8 @@ inline uint64_t mix64(uint64_t z) {
 // One stream per (seed, pixel, sample): SplitMix64 from a hashed start, so a pixel's samples
 // are the same whichever thread or tile renders them.
 struct Rng {
-  uint64_t state;
+  uint64_t state = 0;
+  Rng() = default;
   Rng(uint64_t seed, uint64_t pixel, uint64_t sample)
       : state(mix64(mix64(mix64(seed + 0x243f6a8885a308d3ull) ^ pixel) + sample * 0x9e3779b97f4a7c15ull)) {}
   float next() {
@@ -151,7 +152,9 @@ std::vector<LightInfo> prepareLights(const std::vector<scene::Light>& lights) {
 }
 
 // --- ray kinds and the Embree filter -----------------------------------------------------
-enum class RayKind { Camera, Bounce, Shadow };
+// Camera and bounce rays see the same surfaces (back-face culling of camera rays is done
+// outside Embree); shadow rays ignore area-light emitters.
+enum class RayKind { Path, Shadow };
 
 struct TraceContext {
   RTCIntersectContext rtc;  // first member: Embree hands &rtc back to the filter
@@ -291,6 +294,10 @@ struct Counters {
   uint64_t dropped = 0;
 };
 
+// The paths of one tile traced together, a wavefront per bounce: all their rays go to Embree
+// in one stream call (rtcIntersect1M, then rtcOccluded1M for the shadow rays), which traces
+// incoherent rays faster than one call per ray. Each path keeps its own random stream, so the
+// result does not depend on how paths are grouped.
 struct Tracer {
   const PathTracer::Impl& impl;
   RTCScene rtc;
@@ -298,21 +305,33 @@ struct Tracer {
   const PathTraceSettings& settings;
   float offset;
 
-  bool occluded(glm::vec3 o, glm::vec3 d, float tfar, Counters& c) const {
-    TraceContext ctx;
-    rtcInitIntersectContext(&ctx.rtc);
-    ctx.kind = RayKind::Shadow;
-    RTCRay r;
-    setRay(r, o, d, 0.0f, tfar);
-    ++c.rays;
-    rtcOccluded1(rtc, &ctx.rtc, &r);
-    return r.tfar < 0;  // -inf when something was hit
-  }
+  struct Path {
+    glm::vec3 o, d;
+    float tnear;
+    glm::vec3 beta;
+    glm::vec3 direct, indirect;
+    Rng rng;
+    uint32_t bounce;
+    uint32_t culled;  // back faces a camera ray passed through
+  };
+  struct ShadowRef {
+    uint32_t path;
+    bool direct;
+    glm::vec3 radiance;  // added to the path if the shadow ray reaches the light
+  };
+  struct Scratch {
+    std::vector<Path> paths;
+    std::vector<uint32_t> active, next;
+    std::vector<RTCRayHit> hits;
+    std::vector<RTCRay> shadows;
+    std::vector<ShadowRef> refs;
+  };
 
-  // Irradiance at h from every light, with shadow rays (area lights: one sample each).
-  glm::vec3 irradiance(const PathTracer::Impl::Hit& h, Rng& rng, Counters& c) const {
+  // Shadow rays for next-event estimation at h (area lights: one sample each), with the
+  // radiance each adds to the path (beta albedo / pi E_light) when unoccluded.
+  void lightSamples(const PathTracer::Impl::Hit& h, uint32_t index, Path& path, Scratch& sc) const {
     const glm::vec3 origin = h.p + h.ng * offset;
-    glm::vec3 e(0);
+    const glm::vec3 scale = path.beta * h.albedo * (1.0f / kPi);
     for (const LightInfo& l : lights) {
       glm::vec3 dir;
       float tfar, weight;  // weight: irradiance factor before the receiver's cosine
@@ -323,7 +342,7 @@ struct Tracer {
       } else {
         glm::vec3 target = l.position;
         if (l.type == scene::LightType::Area) {
-          const float s = rng.next() * 2 - 1, t = rng.next() * 2 - 1;
+          const float s = path.rng.next() * 2 - 1, t = path.rng.next() * 2 - 1;
           target = l.position + s * l.u + t * l.v;
         }
         const glm::vec3 toLight = target - h.p;
@@ -347,65 +366,89 @@ struct Tracer {
       }
       const float cosSurface = glm::dot(h.ns, dir);
       if (cosSurface <= 0 || glm::dot(h.ng, dir) <= 0 || !(weight > 0)) continue;
-      if (occluded(origin, dir, tfar, c)) continue;
-      e += l.radiance * (weight * cosSurface);
+      sc.shadows.emplace_back();
+      setRay(sc.shadows.back(), origin, dir, 0.0f, tfar);
+      sc.refs.push_back({index, path.bounce == 0, scale * l.radiance * (weight * cosSurface)});
     }
-    return e;
   }
 
-  // One path from the camera; adds its radiance to `direct` and `indirect`.
-  void path(glm::vec3 o, glm::vec3 d, float tnear, Rng& rng, glm::vec3& direct, glm::vec3& indirect,
-            Counters& c) const {
-    glm::vec3 beta(1);
-    RayKind kind = RayKind::Camera;
-    for (uint32_t bounce = 0;; ++bounce) {
+  // Traces the paths set up in sc.paths (camera rays) to the end; each path's radiance is left
+  // in its direct and indirect fields.
+  void trace(Scratch& sc, Counters& c) const {
+    sc.active.resize(sc.paths.size());
+    for (uint32_t i = 0; i < sc.active.size(); ++i) sc.active[i] = i;
+    while (!sc.active.empty()) {
+      const size_t n = sc.active.size();
+      sc.hits.resize(n);
+      for (size_t k = 0; k < n; ++k) {
+        const Path& p = sc.paths[sc.active[k]];
+        setRay(sc.hits[k].ray, p.o, p.d, p.tnear, std::numeric_limits<float>::infinity());
+        sc.hits[k].hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        sc.hits[k].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      }
       TraceContext ctx;
       rtcInitIntersectContext(&ctx.rtc);
-      ctx.kind = kind;
-      RTCRayHit rh;
-      setRay(rh.ray, o, d, tnear, std::numeric_limits<float>::infinity());
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      ++c.rays;
-      rtcIntersect1(rtc, &ctx.rtc, &rh);
-      // The rasteriser culls back faces of single-sided materials: a camera ray goes on past
-      // them. Rare, so done here rather than in a filter that every camera-ray hit would pay for.
-      for (int skipped = 0; kind == RayKind::Camera && rh.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
-                            impl.culledByRasteriser(rh) && skipped < 256;
-           ++skipped) {
-        setRay(rh.ray, o, d, rh.ray.tfar + offset, std::numeric_limits<float>::infinity());
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        ++c.rays;
-        rtcIntersect1(rtc, &ctx.rtc, &rh);
+      ctx.kind = RayKind::Path;
+      rtcIntersect1M(rtc, &ctx.rtc, sc.hits.data(), unsigned(n), sizeof(RTCRayHit));
+      c.rays += n;
+
+      sc.next.clear();
+      sc.shadows.clear();
+      sc.refs.clear();
+      for (size_t k = 0; k < n; ++k) {
+        const uint32_t index = sc.active[k];
+        Path& path = sc.paths[index];
+        const RTCRayHit& rh = sc.hits[k];
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;  // no environment light
+        // The rasteriser culls back faces of single-sided materials: a camera ray goes on past
+        // them. Rare, so done here rather than in a filter every camera-ray hit would pay for.
+        if (path.bounce == 0 && path.culled < 256 && impl.culledByRasteriser(rh)) {
+          path.tnear = rh.ray.tfar + offset;
+          ++path.culled;
+          sc.next.push_back(index);
+          continue;
+        }
+        const PathTracer::Impl::Hit h = impl.shade(rh);
+        if (path.bounce == 0) path.direct += h.emission;
+        else if (!h.areaLight) path.indirect += path.beta * h.emission;  // area lights: counted by NEE
+        if (!lights.empty() && h.albedo != glm::vec3(0)) lightSamples(h, index, path, sc);
+        if (path.bounce >= settings.maxBounces) continue;
+        // Cosine-weighted bounce around the shading normal: the estimator's weight is the albedo.
+        const float u1 = path.rng.next(), u2 = path.rng.next();
+        const float r = std::sqrt(u1), phi = 2 * kPi * u2;
+        glm::vec3 t, b;
+        basis(h.ns, t, b);
+        const glm::vec3 wi =
+            r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0f, 1 - u1)) * h.ns;
+        if (glm::dot(wi, h.ng) <= 0) continue;  // below the geometric surface
+        path.beta *= h.albedo;
+        const float maxBeta = std::max(path.beta.x, std::max(path.beta.y, path.beta.z));
+        if (!(maxBeta > 0)) continue;
+        if (path.bounce >= settings.rrStart) {  // the first rrStart bounces are always taken
+          const float q = std::min(0.95f, maxBeta);
+          if (path.rng.next() >= q) continue;
+          path.beta /= q;
+        }
+        path.o = h.p + h.ng * offset;
+        path.d = wi;
+        path.tnear = 0;
+        ++path.bounce;
+        sc.next.push_back(index);
       }
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return;  // no environment light
-      const PathTracer::Impl::Hit h = impl.shade(rh);
-      if (bounce == 0) direct += h.emission;
-      else if (!h.areaLight) indirect += beta * h.emission;  // area lights: counted by NEE
-      if (!lights.empty() && h.albedo != glm::vec3(0)) {
-        const glm::vec3 l = beta * h.albedo * (1.0f / kPi) * irradiance(h, rng, c);
-        (bounce == 0 ? direct : indirect) += l;
+
+      if (!sc.shadows.empty()) {
+        TraceContext sctx;
+        rtcInitIntersectContext(&sctx.rtc);
+        sctx.kind = RayKind::Shadow;
+        rtcOccluded1M(rtc, &sctx.rtc, sc.shadows.data(), unsigned(sc.shadows.size()), sizeof(RTCRay));
+        c.rays += sc.shadows.size();
+        for (size_t k = 0; k < sc.shadows.size(); ++k) {
+          if (sc.shadows[k].tfar < 0) continue;  // -inf: occluded
+          const ShadowRef& ref = sc.refs[k];
+          (ref.direct ? sc.paths[ref.path].direct : sc.paths[ref.path].indirect) += ref.radiance;
+        }
       }
-      if (bounce >= settings.maxBounces) return;
-      // Cosine-weighted bounce around the shading normal: the estimator's weight is the albedo.
-      const float u1 = rng.next(), u2 = rng.next();
-      const float r = std::sqrt(u1), phi = 2 * kPi * u2;
-      glm::vec3 t, b;
-      basis(h.ns, t, b);
-      const glm::vec3 wi = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0f, 1 - u1)) * h.ns;
-      if (glm::dot(wi, h.ng) <= 0) return;  // below the geometric surface
-      beta *= h.albedo;
-      const float maxBeta = std::max(beta.x, std::max(beta.y, beta.z));
-      if (!(maxBeta > 0)) return;
-      if (bounce >= settings.rrStart) {  // the first rrStart bounces are always taken
-        const float q = std::min(0.95f, maxBeta);
-        if (rng.next() >= q) return;
-        beta /= q;
-      }
-      o = h.p + h.ng * offset;
-      d = wi;
-      tnear = 0;
-      kind = RayKind::Bounce;
+      sc.active.swap(sc.next);
     }
   }
 };
@@ -537,31 +580,45 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
         _mm_setcsr(csr | 0x8040);  // flush denormals to zero (FTZ | DAZ): Embree's advice
 #endif
         Counters c;
+        thread_local Tracer::Scratch sc;
         for (size_t tile = range.begin(); tile != range.end(); ++tile) {
           if (cancelled()) {
             aborted = true;
             break;
           }
           const uint32_t x0 = uint32_t(tile % tilesX) * kTile, y0 = uint32_t(tile / tilesX) * kTile;
-          for (uint32_t y = y0; y < std::min(y0 + kTile, H); ++y)
-            for (uint32_t x = x0; x < std::min(x0 + kTile, W); ++x) {
-              const size_t pixel = size_t(y) * W + x;
-              Rng rng(s.seed, pixel, sample);
+          const uint32_t x1 = std::min(x0 + kTile, W), y1 = std::min(y0 + kTile, H);
+          sc.paths.clear();
+          for (uint32_t y = y0; y < y1; ++y)
+            for (uint32_t x = x0; x < x1; ++x) {
+              Tracer::Path p;
+              p.rng = Rng(s.seed, size_t(y) * W + x, sample);
               float jx = 0.5f, jy = 0.5f;
               if (s.jitter) {
-                jx = rng.next();
-                jy = rng.next();
+                jx = p.rng.next();
+                jy = p.rng.next();
               }
               const float sx = (float(x) + jx) / float(W) * 2 - 1, sy = (float(y) + jy) / float(H) * 2 - 1;
               const glm::vec3 local(sx * aspect / f, -sy / f, -1.0f);  // inverse of CameraPose::projection
               const float len = glm::length(local);
-              glm::vec3 direct(0), indirect(0);
-              tracer.path(camera.position, q * (local / len), nearPlane_ * len, rng, direct, indirect, c);
+              p.o = camera.position;
+              p.d = q * (local / len);
+              p.tnear = nearPlane_ * len;  // the near plane is a plane: farther off-axis
+              p.beta = glm::vec3(1);
+              p.direct = p.indirect = glm::vec3(0);
+              p.bounce = p.culled = 0;
+              sc.paths.push_back(p);
+            }
+          tracer.trace(sc, c);
+          size_t i = 0;
+          for (uint32_t y = y0; y < y1; ++y)
+            for (uint32_t x = x0; x < x1; ++x, ++i) {
+              glm::vec3 direct = sc.paths[i].direct, indirect = sc.paths[i].indirect;
               if (!finite(direct) || !finite(indirect)) {
                 direct = indirect = glm::vec3(0);
                 ++c.dropped;
               }
-              float* out = &pass[pixel * 6];
+              float* out = &pass[(size_t(y) * W + x) * 6];
               for (int k = 0; k < 3; ++k) {
                 out[k] = direct[k];
                 out[3 + k] = indirect[k];

@@ -49,6 +49,10 @@
 //    geometric surface contributes nothing. Rays leave a surface offset along the geometric
 //    normal by 1e-5 of the scene's bounds diagonal.
 //
+// Speed: a pass runs over 16x16-pixel tiles on TBB threads (FTZ/DAZ set while tracing); the
+// paths of a tile advance together, one bounce at a time, through Embree's ray-stream calls
+// (rtcIntersect1M / rtcOccluded1M).
+//
 // Determinism: every (pixel, sample index) has its own random stream, hashed from the seed, the
 // pixel and the sample index; a pass adds one sample to every pixel, each pixel's samples are
 // summed in sample order (double precision). The images depend on the seed and the settings
