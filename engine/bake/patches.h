@@ -6,13 +6,14 @@
 //    at most about the patch size); smaller triangles are kept. Materials, primitive ranges,
 //    uv and normals are carried over (interpolated). Forward shading draws this mesh.
 // 2. buildPatches(): groups the render mesh's triangles into patches - triangles of one
-//    connected surface (shared vertices), similar normal, in one cell of a grid of the patch
-//    size - and merges slivers into a neighbour. Each patch has area, centre, normal, mean
-//    albedo (base colour times texture averaged over its area), emission, its triangles,
-//    stratified sample points (for light injection) and, for every render vertex, up to 4
-//    patches with weights (smooth interpolation that never crosses between surfaces that do
-//    not share vertices or face different ways).
+//    connected surface (shared vertex positions), similar normal, in one cell of a grid of
+//    the patch size - and merges slivers into a neighbour. Each patch has area, centre,
+//    normal, mean albedo (base colour times texture averaged over its area), emission, its
+//    triangles, stratified sample points (for light injection) and, for every render vertex,
+//    up to 4 patches with weights (smooth interpolation that never crosses between surfaces
+//    that do not share vertices or face different ways).
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -66,14 +67,72 @@ struct PatchSet {
 
 // The patch size for a target count: sqrt(total area / count) (area of non-degenerate
 // triangles). Throws bounce::Error for a scene without area or an absurd count (0 or > 1e6).
+// Measured: Cornell Box 1024 -> 1074 patches, 4096 -> 4204; Sponza 6000 -> about 7000 (many
+// small separate parts).
 float patchSizeForCount(const scene::Scene& scene, uint32_t targetCount);
 
-// The render mesh for a patch size (see above). Deterministic. Throws bounce::Error if the
-// patch size is not finite and > 0, or the refined mesh would exceed 2^31 indices.
+// The render mesh for a patch size (see above). Per primitive, vertices with bit-identical
+// position, normal and uv are welded (so shared edges are shared in OpenSubdiv's topology and
+// in the output); a triangle with longest edge L > patchSize is refined to level
+// ceil(log2(L / patchSize)) (at most 10, i.e. 786,432 quads - a triangle that needs more keeps
+// longer edges), each quad split along its shorter diagonal, one level more where a diagonal
+// still exceeds the patch size; position, normal (renormalised) and uv are interpolated.
+// Area-light primitives are copied unrefined (the renderer relies on their two triangles).
+// Primitive order, names, materials and flags are kept (ranges renumbered); triangles outside
+// every primitive are copied to the end; materials, textures, lights, cameras, bounds, source
+// and warnings are copied. Deterministic. Throws bounce::Error for invalid input (indices,
+// ranges, materials, non-finite vertices), a patch size that is not finite and > 0, or a
+// refined mesh over 2^31 indices (checked before refining).
 scene::Scene refineScene(const scene::Scene& scene, float patchSize, const Progress& progress = {});
 
-// Patches of a render mesh made by refineScene(renderScene-source, patchSize).
+// Patches of a render mesh made by refineScene(renderScene-source, patchSize):
+//  - Surfaces: triangles connected through vertices at bit-identical positions (so uv seams,
+//    normal creases and primitive boundaries connect; surfaces that only come close do not).
+//  - Groups: (surface, grid cell of patchSize over meshBounds() holding the centroid, own
+//    primitive for area lights); within a group, greedy normal clusters (the largest free
+//    triangle takes every free one within 20 degrees), so a patch's triangles are within
+//    about 40 degrees. The material or primitive does not split patches.
+//  - Slivers (area < 0.5 patchSize^2) merge, smallest first, into the neighbouring patch of
+//    the same surface (sharing a position) with the closest normal: within 35 degrees, failing
+//    that 60, failing that 85; never into a patch facing away. Clutter - slivers of separate
+//    objects smaller than a sliver (leaves, chain links) - in one grid cell and within 60
+//    degrees of each other share one patch. Area-light patches only merge among themselves.
+//  - Triangle normals follow the winding, turned to the side the vertex normals face.
+//  - albedo: area-weighted baseColorFactor x texture averaged over each triangle (stratified
+//    samples, bilinear, repeat wrapping, sRGB decoded; a box-filtered mip level when the
+//    triangle covers many texels); for Mask and Blend materials texels count by alpha, as in
+//    Material::meanAlbedo. emission: area-weighted pi * Material::emissive, 0 on area lights.
+//  - Patches sorted by patchMortonCode() of their centres (ties keep the grouping order).
+//  - samples: stratified over the patch's area, uniform in the chosen triangle; normal is the
+//    interpolated vertex normal turned to the patch normal's side.
+//  - vertexWeights: from the vertex's own patches, a search through neighbouring patches
+//    (sharing a position) that face within 60 degrees of the vertex normal and have their
+//    centre within 1.5 patchSize; weight area * (1 - d / (1.5 patchSize))^2 (the own patches
+//    at least area / 100), the 4 largest, normalised; without any, the own patch that faces
+//    the vertex normal best. Light never blends across surfaces that share no vertex position,
+//    across a crease sharper than 60 degrees, or between area lights and other surfaces.
+// Orders and ties use areas quantised relative to patchSize^2, so the same scene scaled (with
+// its patch size) makes the same decisions - unless a value lies within rounding of a
+// threshold or cell boundary (the tests check scales 1e-3 and 1e3). Deterministic. Throws
+// bounce::Error for invalid input, a patch size that is not finite and > 0, samplesPerPatch
+// outside 1..64 or a scene without area. Patch::area is > 0 for every patch (zero-area
+// triangles join a neighbour).
 PatchSet buildPatches(const scene::Scene& renderScene, float patchSize, const PatchOptions& options,
                       const Progress& progress = {});
+
+// The order buildPatches() sorts patches in: the Morton (Z-order) code of the centre quantised
+// to 21 bits per axis over `bounds`, the bounds of the render scene's vertices
+// (meshBounds(renderScene)): q = min(floor(2^21 (c - min) / (max - min)), 2^21 - 1) in double
+// precision, 0 on a flat axis; x in bit 0, y in bit 1, z in bit 2 of each triple. Points
+// outside the bounds are clamped to them.
+uint64_t patchMortonCode(const glm::vec3& centre, const scene::Bounds& bounds);
+scene::Bounds meshBounds(const scene::Scene& scene);  // of all vertices
+
+namespace detail {
+// Shared by refineScene() and buildPatches(): throws bounce::Error naming `stage` and the scene
+// when indices, primitive ranges, material indices or vertex attributes are invalid.
+void validateMesh(const scene::Scene& scene, const char* stage);
+std::string sceneLabel(const scene::Scene& scene);  // the source file, or "scene built in code"
+}  // namespace detail
 
 }  // namespace bounce::bake
