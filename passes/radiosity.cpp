@@ -104,6 +104,13 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       blockRowStart_ = storage(ctx, m.blockRowStart, "gi matrix block rows");
       blockColumn_ = storage(ctx, m.blockColumn, "gi matrix block columns");
       blockData_ = storage(ctx, m.blockData, "gi matrix blocks");
+      if (m.rowColour.size() != size_t(n_) * 4 || m.columnColour.size() != size_t(n_) * 4)
+        throw Error("radiosity: the bake's compressed matrix lacks its colour factors");
+      rowColour_ = storage(ctx, m.rowColour, "gi matrix row colours");
+      // Padded like B0: the last block's padding columns read factor 0.
+      std::vector<float> columns(size_t(std::max(padded_, m.blockRows * m.blockSize)) * 4, 0.0f);
+      std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
+      columnColour_ = storage(ctx, columns, "gi matrix column colours");
       rowsForB0 = std::max(rowsForB0, m.blockRows * m.blockSize);
       // Chunks of whole block rows whose data fits one binding (offset aligned down).
       const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 4);
@@ -126,6 +133,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       gather_ = vk::createComputePipeline(
           ctx, spv_gi_gather_comp,
           computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
           sizeof(gpu::GiPush), "gi gather");
@@ -203,7 +211,7 @@ std::vector<RadiosityPasses::Chunk> RadiosityPasses::rowChunks(uint32_t rowBytes
 VkDeviceSize RadiosityPasses::bytes() const {
   VkDeviceSize total = 0;
   for (const vk::Buffer* b : {&uniforms_, &patches_, &samples_, &weights_, &primary_, &irradiance_, &ping_[0],
-                              &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &dense_[0], &dense_[1],
+                              &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &dense_[0], &dense_[1],
                               &dense_[2]})
     if (*b) total += b->size;
   return total;
@@ -288,13 +296,15 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
 
 void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::BufferHandle& h) {
   struct Gather {
-    fg::BufferHandle m[3], b0, h;
+    fg::BufferHandle m[3], colour[2], b0, h;
   };
-  fg::BufferHandle m[3];
+  fg::BufferHandle m[3], colour[2];
   if (compressed_) {
     m[0] = graph.importBuffer("gi matrix block rows", blockRowStart_.buffer, {blockRowStart_.size});
     m[1] = graph.importBuffer("gi matrix block columns", blockColumn_.buffer, {blockColumn_.size});
     m[2] = graph.importBuffer("gi matrix blocks", blockData_.buffer, {blockData_.size});
+    colour[0] = graph.importBuffer("gi matrix row colours", rowColour_.buffer, {rowColour_.size});
+    colour[1] = graph.importBuffer("gi matrix column colours", columnColour_.buffer, {columnColour_.size});
   } else {
     for (int c = 0; c < 3; ++c) m[c] = graph.importBuffer(c == 0 ? "gi matrix r" : c == 1 ? "gi matrix g" : "gi matrix b",
                                                          dense_[c].buffer, {dense_[c].size});
@@ -303,6 +313,8 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
       "gi gather",
       [&](fg::PassBuilder& b, Gather& d) {
         for (int c = 0; c < 3; ++c) d.m[c] = b.read(m[c], fg::Access::StorageReadCompute);
+        if (compressed_)
+          for (int k = 0; k < 2; ++k) d.colour[k] = b.read(colour[k], fg::Access::StorageReadCompute);
         d.b0 = b.read(b0, fg::Access::StorageReadCompute);
         d.h = b.write(h, fg::Access::StorageWriteCompute);
       },
@@ -314,7 +326,9 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
           if (compressed_) {
             w.buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[0]))
                 .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[1]))
-                .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[2]), c.offset, c.range);
+                .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[2]), c.offset, c.range)
+                .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.colour[0]))
+                .buffer(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.colour[1]));
           } else {
             for (uint32_t k = 0; k < 3; ++k)
               w.buffer(k, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[k]), c.offset, c.range);

@@ -70,7 +70,7 @@ class RadiosityPasses {
   float globalScale_ = 1;
   vk::Pipeline inject_, gather_, gatherDense_, bounce_, spread_;
   vk::Buffer uniforms_, patches_, samples_, weights_, primary_, irradiance_, ping_[2];
-  vk::Buffer blockRowStart_, blockColumn_, blockData_;  // compressed matrix
+  vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_;  // compressed matrix
   vk::Buffer dense_[3];                                  // dense matrix, or F (iterative) in [0]
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;

@@ -13,6 +13,8 @@ layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]
 layout(set = 0, binding = 2, std430) readonly buffer Data { uint blockData[]; };
 layout(set = 0, binding = 3, std430) readonly buffer Primary { vec4 b0[]; };  // padded to whole blocks
 layout(set = 0, binding = 4, std430) writeonly buffer Irradiance { vec4 h[]; };
+layout(set = 0, binding = 5, std430) readonly buffer RowColour { vec4 rowColour[]; };
+layout(set = 0, binding = 6, std430) readonly buffer ColumnColour { vec4 columnColour[]; };
 
 layout(push_constant) uniform Push { GiPush push; };
 
@@ -20,23 +22,27 @@ void main() {
   uint row = push.counts.z + gl_GlobalInvocationID.x;
   if (row >= push.counts.x) return;
   uint B = push.counts.y;
-  uint wordsPerBlock = 2u + B * B / 4u;
+  uint wordsPerBlock = 3u + B * B / 4u;
   uint blockRow = row / B, inBlock = row % B;
   vec3 sum = vec3(0);
   for (uint k = blockRowStart[blockRow]; k < blockRowStart[blockRow + 1u]; ++k) {
     uint base = k * wordsPerBlock - push.counts.w;  // counts.w: first word this dispatch sees
-    vec2 rg = unpackHalf2x16(blockData[base]);
-    float b = unpackHalf2x16(blockData[base + 1u]).x;
-    uint word = base + 2u + inBlock * (B / 4u);
+    vec2 w0 = unpackHalf2x16(blockData[base]), w1 = unpackHalf2x16(blockData[base + 1u]),
+         w2 = unpackHalf2x16(blockData[base + 2u]);
+    vec3 scale = vec3(w0, w1.x), offset = vec3(w1.y, w2);
+    uint word = base + 3u + inBlock * (B / 4u);
     uint col = blockColumn[k] * B;
-    vec3 acc = vec3(0);
+    vec3 acc = vec3(0), plain = vec3(0);
     for (uint w = 0u; w < B / 4u; ++w) {
       vec4 q = vec4(unpackUnorm4x8(blockData[word + w]));  // q / 255
       q *= q;
-      acc += q.x * b0[col].rgb + q.y * b0[col + 1u].rgb + q.z * b0[col + 2u].rgb + q.w * b0[col + 3u].rgb;
+      vec3 x0 = b0[col].rgb * columnColour[col].rgb, x1 = b0[col + 1u].rgb * columnColour[col + 1u].rgb,
+           x2 = b0[col + 2u].rgb * columnColour[col + 2u].rgb, x3 = b0[col + 3u].rgb * columnColour[col + 3u].rgb;
+      acc += q.x * x0 + q.y * x1 + q.z * x2 + q.w * x3;
+      plain += x0 + x1 + x2 + x3;
       col += 4u;
     }
-    sum += vec3(rg, b) * acc;
+    sum += scale * acc + offset * plain;
   }
-  h[row] = vec4(sum * push.scale.x, 0.0);
+  h[row] = vec4(rowColour[row].rgb * sum * push.scale.x, 0.0);
 }

@@ -153,7 +153,7 @@ Timing measure(passes::Renderer& r, const passes::FrameParams& base, VkExtent2D 
     r.renderOffscreen(p, extent, false);
     if (f < 2) continue;
     profile::FrameTiming t;
-    t.frame = f;
+    t.frameIndex = f;
     double end = 0;
     for (const fg::PassTiming& pt : r.timings()) {
       t.passes.push_back({pt.name, pt.startMs, pt.durationMs});
@@ -168,7 +168,7 @@ Timing measure(passes::Renderer& r, const passes::FrameParams& base, VkExtent2D 
   for (const profile::FrameTiming& t : recorded) {
     double sum = 0;
     for (const auto& pt : t.passes)
-      if (pt.name.rfind("gi ", 0) == 0) sum += pt.durationMs;
+      if (pt.pass.rfind("gi ", 0) == 0) sum += pt.gpuMs;
     gi.push_back(sum);
   }
   out.giMs = profile::computeStats(gi).medianMs;

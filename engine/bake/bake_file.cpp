@@ -295,7 +295,8 @@ std::string checkBake(const Bake& b, bool otherMatrixEmpty) {
       if (!std::all_of(D.channel[c].begin(), D.channel[c].end(), [](float v) { return std::isfinite(v); }))
         return "dense matrix channel " + std::to_string(c) + " has a non-finite value";
     }
-    if (otherMatrixEmpty && (M.n != 0 || !M.blockRowStart.empty() || !M.blockColumn.empty() || !M.blockData.empty()))
+    if (otherMatrixEmpty && (M.n != 0 || !M.blockRowStart.empty() || !M.blockColumn.empty() || !M.blockData.empty() ||
+                             !M.rowColour.empty() || !M.columnColour.empty()))
       return "a compressed matrix in an uncompressed bake";
   } else {
     const uint32_t B = b.params.compression == Compression::Block8 ? 8 : 16;
@@ -316,10 +317,18 @@ std::string checkBake(const Bake& b, bool otherMatrixEmpty) {
       return "block data has " + std::to_string(M.blockData.size()) + " words for " + std::to_string(M.blockCount()) +
              " blocks of " + std::to_string(M.wordsPerBlock());
     for (uint64_t k = 0; k < M.blockCount(); ++k) {
-      const uint32_t w0 = M.blockData[k * M.wordsPerBlock()], w1 = M.blockData[k * M.wordsPerBlock() + 1];
-      if (!(finiteHalf(w0 & 0xffff) && finiteHalf(w0 >> 16) && finiteHalf(w1 & 0xffff)))
-        return "block " + std::to_string(k) + " has a non-finite scale";
+      const uint32_t w0 = M.blockData[k * M.wordsPerBlock()], w1 = M.blockData[k * M.wordsPerBlock() + 1],
+                     w2 = M.blockData[k * M.wordsPerBlock() + 2];
+      if (!(finiteHalf(w0 & 0xffff) && finiteHalf(w0 >> 16) && finiteHalf(w1 & 0xffff) && finiteHalf(w1 >> 16) &&
+            finiteHalf(w2 & 0xffff) && finiteHalf(w2 >> 16)))
+        return "block " + std::to_string(k) + " has a non-finite scale or offset";
     }
+    if (M.rowColour.size() != size_t(n) * 4 || M.columnColour.size() != size_t(n) * 4)
+      return "colour factors for " + std::to_string(M.rowColour.size() / 4) + " rows and " +
+             std::to_string(M.columnColour.size() / 4) + " columns, not " + std::to_string(n);
+    for (const std::vector<float>* f : {&M.rowColour, &M.columnColour})
+      if (!std::all_of(f->begin(), f->end(), [](float v) { return std::isfinite(v) && v >= 0; }))
+        return "a colour factor is negative or not finite";
     if (otherMatrixEmpty && (D.n != 0 || !D.channel[0].empty() || !D.channel[1].empty() || !D.channel[2].empty()))
       return "a dense matrix in a compressed bake";
   }
@@ -443,6 +452,8 @@ void writePayload(Writer& w, const Bake& b) {
   w.putArray(M.blockRowStart);
   w.putArray(M.blockColumn);
   w.putArray(M.blockData);
+  w.putArray(M.rowColour);
+  w.putArray(M.columnColour);
   const DenseRGB noDense;
   const DenseRGB& D = compressed ? noDense : b.dense;
   w.put(D.n);
@@ -624,6 +635,8 @@ void readPayload(Reader& r, Bake& b) {
   r.getArray(M.blockRowStart, "block row starts");
   r.getArray(M.blockColumn, "block columns");
   r.getArray(M.blockData, "block data");
+  r.getArray(M.rowColour, "row colours");
+  r.getArray(M.columnColour, "column colours");
   DenseRGB& D = b.dense;
   D.n = r.get<uint32_t>();
   for (auto& c : D.channel) r.getArray(c, "dense matrix");

@@ -78,10 +78,13 @@ unsigned threadCount(unsigned jobs) {
   return jobs ? jobs : std::max(1u, std::thread::hardware_concurrency());
 }
 
-// One block's encoding: codes from the channel mean, then alternately the least-squares channel
-// scales for the codes (each block row weighted by 1 / its matrix row's magnitude squared, so
-// the error is small relative to each receiver's light, not only to the block's largest
-// entries) and the best code of each entry for those scales.
+// One block's encoding: codes from the channel mean, then alternately the least-squares affine
+// map of each channel (value_c = g (s_c u + o_c), u = (q/255)^2; each block row weighted by
+// 1 / its matrix row's magnitude squared, so the error is small relative to each receiver's
+// light, not only to the block's largest entries) and the best code of each entry for that
+// map. The offset o_c follows the colour of the smooth multi-bounce part of the block while
+// the codes follow its (colourless) first-bounce detail: with scales alone, colour that varies
+// inside a block was the format's main error (about 5 % mean in the Cornell Box).
 class BlockEncoder {
  public:
   BlockEncoder(uint32_t b, float globalScale) : b_(b), g_(globalScale), q_(b * b) {}
@@ -98,16 +101,19 @@ class BlockEncoder {
       const float mean = (v[e] + v[bb + e] + v[2 * bb + e]) / 3;
       q_[e] = uint8_t(std::lround(255.0 * std::sqrt(double(mean) / largestMean)));
     }
-    float scale[3];
+    float scale[3], offset[3];
     for (int round = 0; round < 3; ++round) {
-      fitScales(v, weight, scale);
-      if (round < 2) fitCodes(v, scale);
+      fitMap(v, weight, scale, offset);
+      if (round < 2) fitCodes(v, scale, offset);
     }
-    if (scale[0] == 0 && scale[1] == 0 && scale[2] == 0) return false;
+    bool any = false;
+    for (int c = 0; c < 3; ++c) any = any || scale[c] != 0 || offset[c] != 0;
+    if (!any) return false;
     words[0] = uint32_t(floatToHalf(scale[0])) | uint32_t(floatToHalf(scale[1])) << 16;
-    words[1] = uint32_t(floatToHalf(scale[2]));
+    words[1] = uint32_t(floatToHalf(scale[2])) | uint32_t(floatToHalf(offset[0])) << 16;
+    words[2] = uint32_t(floatToHalf(offset[1])) | uint32_t(floatToHalf(offset[2])) << 16;
     for (uint32_t w = 0; w < bb / 4; ++w)
-      words[2 + w] = uint32_t(q_[4 * w]) | uint32_t(q_[4 * w + 1]) << 8 | uint32_t(q_[4 * w + 2]) << 16 |
+      words[3 + w] = uint32_t(q_[4 * w]) | uint32_t(q_[4 * w + 1]) << 8 | uint32_t(q_[4 * w + 2]) << 16 |
                      uint32_t(q_[4 * w + 3]) << 24;
     return true;
   }
@@ -118,42 +124,61 @@ class BlockEncoder {
     return t * t;
   }
 
-  // Weighted least squares per channel: g * scale_c = sum w u v_c / sum w u^2, rounded to half.
-  void fitScales(const float* v, const double* weight, float* scale) const {
-    for (int c = 0; c < 3; ++c) {
-      double uv = 0, uu = 0;
-      for (uint32_t i = 0; i < b_; ++i) {
-        double rowUv = 0, rowUu = 0;
-        for (uint32_t j = 0; j < b_; ++j) {
-          const double u = decoded(q_[i * b_ + j]);
-          rowUv += u * v[c * b_ * b_ + i * b_ + j];
-          rowUu += u * u;
-        }
-        uv += weight[i] * rowUv;
-        uu += weight[i] * rowUu;
+  static float toHalfRange(double x) {
+    float f = float(std::clamp(x, double(-kHalfMax), double(kHalfMax)));
+    if (std::abs(f) < kHalfMinNormal) f = 0;  // no half subnormals reach the GPU
+    return halfToFloat(floatToHalf(f));
+  }
+
+  // Weighted least squares per channel of v_c ~ g (s_c u + o_c): the 2 x 2 normal equations,
+  // solved for s and o (or s alone with o = 0 when the codes do not vary), rounded to half.
+  void fitMap(const float* v, const double* weight, float* scale, float* offset) const {
+    double su = 0, suu = 0, sw = 0;
+    for (uint32_t i = 0; i < b_; ++i)
+      for (uint32_t j = 0; j < b_; ++j) {
+        const double u = decoded(q_[i * b_ + j]);
+        su += weight[i] * u, suu += weight[i] * u * u, sw += weight[i];
       }
-      float s = uu > 0 ? float(uv / uu / g_) : 0.0f;
-      s = std::min(std::max(s, 0.0f), kHalfMax);
-      if (s < kHalfMinNormal) s = 0;
-      scale[c] = halfToFloat(floatToHalf(s));
+    const double det = suu * sw - su * su;
+    for (int c = 0; c < 3; ++c) {
+      double suv = 0, sv = 0;
+      for (uint32_t i = 0; i < b_; ++i)
+        for (uint32_t j = 0; j < b_; ++j) {
+          const double u = decoded(q_[i * b_ + j]), x = v[c * b_ * b_ + i * b_ + j];
+          suv += weight[i] * u * x, sv += weight[i] * x;
+        }
+      double s = 0, o = 0;
+      if (det > 1e-12 * suu * sw) {
+        s = (suv * sw - su * sv) / det;
+        o = (suu * sv - su * suv) / det;
+      } else if (suu > 0) {
+        s = suv / suu;
+      }
+      scale[c] = toHalfRange(s / g_);
+      offset[c] = toHalfRange(o / g_);
     }
   }
 
-  // Per entry: the code q minimising sum_c (g s_c u(q) - v_c)^2; the unconstrained optimum is
-  // u* = sum_c s_c v_c / (g sum_c s_c^2), and the best code is one of the two around sqrt(u*).
-  void fitCodes(const float* v, const float* scale) {
-    const double a[3] = {double(g_) * scale[0], double(g_) * scale[1], double(g_) * scale[2]};
-    const double aa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+  // Per entry: the code q minimising sum_c (g (s_c u(q) + o_c) - v_c)^2; the unconstrained
+  // optimum is u* = sum_c s_c (v_c / g - o_c) / sum_c s_c^2, and the best code is one of the
+  // two around sqrt(u*).
+  void fitCodes(const float* v, const float* scale, const float* offset) {
+    const double aa = double(scale[0]) * scale[0] + double(scale[1]) * scale[1] + double(scale[2]) * scale[2];
     if (!(aa > 0)) return;
     const uint32_t bb = b_ * b_;
     for (uint32_t e = 0; e < bb; ++e) {
-      const double best = (a[0] * v[e] + a[1] * v[bb + e] + a[2] * v[2 * bb + e]) / aa;
-      const double t = 255.0 * std::sqrt(std::max(best, 0.0));
+      double target[3], best = 0;
+      for (int c = 0; c < 3; ++c) {
+        target[c] = v[c * bb + e] / double(g_) - offset[c];
+        best += scale[c] * target[c];
+      }
+      best /= aa;
+      const double t = 255.0 * std::sqrt(std::clamp(best, 0.0, 1.0));
       const int low = std::min(254, int(t));
       double errLow = 0, errHigh = 0;
       for (int c = 0; c < 3; ++c) {
-        const double dl = a[c] * decoded(uint8_t(low)) - v[c * bb + e];
-        const double dh = a[c] * decoded(uint8_t(low + 1)) - v[c * bb + e];
+        const double dl = scale[c] * decoded(uint8_t(low)) - target[c];
+        const double dh = scale[c] * decoded(uint8_t(low + 1)) - target[c];
         errLow += dl * dl;
         errHigh += dh * dh;
       }
@@ -165,6 +190,15 @@ class BlockEncoder {
   float g_;
   std::vector<uint8_t> q_;
 };
+
+void decodeHeader(const uint32_t* words, float* scale, float* offset) {
+  scale[0] = halfToFloat(uint16_t(words[0]));
+  scale[1] = halfToFloat(uint16_t(words[0] >> 16));
+  scale[2] = halfToFloat(uint16_t(words[1]));
+  offset[0] = halfToFloat(uint16_t(words[1] >> 16));
+  offset[1] = halfToFloat(uint16_t(words[2]));
+  offset[2] = halfToFloat(uint16_t(words[2] >> 16));
+}
 
 void checkDense(const DenseRGB& m, const char* what) {
   const size_t nn = size_t(m.n) * m.n;
@@ -187,6 +221,9 @@ void checkCompressed(const CompressedMatrix& m, const char* what) {
       m.blockRowStart.back() != m.blockColumn.size() ||
       m.blockData.size() != m.blockColumn.size() * uint64_t(m.wordsPerBlock()))
     throw Error(where + "has inconsistent block tables");
+  if (m.rowColour.size() != size_t(m.n) * 4 || m.columnColour.size() != size_t(m.n) * 4)
+    throw Error(where + "has colour factors for " + std::to_string(m.rowColour.size() / 4) + " / " +
+                std::to_string(m.columnColour.size() / 4) + " patches, not " + std::to_string(m.n));
   for (uint32_t r = 0; r < m.blockRows; ++r) {
     if (m.blockRowStart[r] > m.blockRowStart[r + 1]) throw Error(where + "has block rows out of order");
     for (uint32_t k = m.blockRowStart[r]; k < m.blockRowStart[r + 1]; ++k)
@@ -247,6 +284,61 @@ CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned 
   if (smallest < -1e-5f * largest)
     throw Error("compress: the matrix has an entry " + std::to_string(smallest) +
                 " < 0 (largest " + std::to_string(largest) + ")");
+  // Receiver and sender colour factors: alternately, each row's and each column's channel sums
+  // over its channel-mean sum (of the matrix with the other side's factors divided out).
+  std::vector<glm::dvec3> rowF(n, glm::dvec3(1)), colF(n, glm::dvec3(1));
+  auto ratio = [](glm::dvec3 sum, double mean) {
+    glm::dvec3 r = mean > 0 ? sum / mean : glm::dvec3(1);
+    for (int c = 0; c < 3; ++c)
+      if (!(r[c] > 1e-3)) r[c] = 1e-3;  // a channel without light: any small positive factor
+    return r;
+  };
+  arena.execute([&] {
+    for (int round = 0; round < 2; ++round) {
+      tbb::parallel_for(tbb::blocked_range<uint32_t>(0, n, 16), [&](const tbb::blocked_range<uint32_t>& r) {
+        for (uint32_t i = r.begin(); i < r.end(); ++i) {
+          glm::dvec3 sum(0);
+          for (int c = 0; c < 3; ++c) {
+            const float* row = &m.channel[c][size_t(i) * n];
+            for (uint32_t j = 0; j < n; ++j) sum[c] += std::max(row[j], 0.0f) / colF[j][c];
+          }
+          rowF[i] = ratio(sum, (sum.x + sum.y + sum.z) / 3);
+        }
+      });
+      // Column sums row by row (cache friendly), in a fixed number of row chunks whose partial
+      // sums are added in chunk order: the same result whatever the thread count.
+      const uint32_t chunks = std::min<uint32_t>(n, 32);
+      std::vector<std::vector<glm::dvec3>> partial(chunks, std::vector<glm::dvec3>(n, glm::dvec3(0)));
+      tbb::parallel_for(uint32_t(0), chunks, [&](uint32_t k) {
+        std::vector<glm::dvec3>& sum = partial[k];
+        for (uint32_t i = uint32_t(uint64_t(n) * k / chunks); i < uint32_t(uint64_t(n) * (k + 1) / chunks); ++i)
+          for (int c = 0; c < 3; ++c) {
+            const float* row = &m.channel[c][size_t(i) * n];
+            const double inv = 1.0 / rowF[i][c];
+            for (uint32_t j = 0; j < n; ++j) sum[j][c] += std::max(row[j], 0.0f) * inv;
+          }
+      });
+      std::vector<glm::dvec3> colSum(n, glm::dvec3(0));
+      for (const std::vector<glm::dvec3>& p : partial)
+        for (uint32_t j = 0; j < n; ++j) colSum[j] += p[j];
+      for (uint32_t j = 0; j < n; ++j) colF[j] = ratio(colSum[j], (colSum[j].x + colSum[j].y + colSum[j].z) / 3);
+    }
+  });
+  out.rowColour.assign(size_t(n) * 4, 0.0f);
+  out.columnColour.assign(size_t(n) * 4, 0.0f);
+  for (uint32_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) {
+      out.rowColour[size_t(i) * 4 + c] = float(rowF[i][c]);
+      out.columnColour[size_t(i) * 4 + c] = float(colF[i][c]);
+    }
+  // Entries with the factors divided out are what the blocks encode.
+  float largestNormalised = 0;
+  for (uint32_t i = 0; i < n; ++i)
+    for (uint32_t j = 0; j < n; ++j)
+      for (int c = 0; c < 3; ++c)
+        largestNormalised = std::max(largestNormalised, float(std::max(m.channel[c][size_t(i) * n + j], 0.0f) /
+                                                              (out.rowColour[size_t(i) * 4 + c] * out.columnColour[size_t(j) * 4 + c])));
+  largest = largestNormalised;
   out.globalScale = largest > 0 ? largest / kScaleTop : 1.0f;
   double meanMagnitude = 0;
   for (double r : rowMagnitude) meanMagnitude += r;
@@ -273,8 +365,10 @@ CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned 
             for (uint32_t i = 0; i < b; ++i)
               for (uint32_t j = 0; j < b; ++j) {
                 const uint32_t row = br * b + i, col = bc * b + j;
-                const float x =
-                    row < n && col < n ? std::max(m.channel[c][size_t(row) * n + col], 0.0f) : 0.0f;
+                const float x = row < n && col < n ? std::max(m.channel[c][size_t(row) * n + col], 0.0f) /
+                                                         (out.rowColour[size_t(row) * 4 + c] *
+                                                          out.columnColour[size_t(col) * 4 + c])
+                                                   : 0.0f;
                 v[(c * b + i) * b + j] = x;
                 any = any || x > 0;
               }
@@ -303,15 +397,17 @@ DenseRGB decompressMatrix(const CompressedMatrix& m) {
   for (uint32_t br = 0; br < m.blockRows; ++br)
     for (uint32_t k = m.blockRowStart[br]; k < m.blockRowStart[br + 1]; ++k) {
       const uint32_t* words = m.blockData.data() + uint64_t(k) * m.wordsPerBlock();
-      const float scale[3] = {halfToFloat(uint16_t(words[0])), halfToFloat(uint16_t(words[0] >> 16)),
-                              halfToFloat(uint16_t(words[1]))};
+      float scale[3], offset[3];
+      decodeHeader(words, scale, offset);
       for (uint32_t i = 0; i < b; ++i)
         for (uint32_t j = 0; j < b; ++j) {
           const uint32_t row = br * b + i, col = m.blockColumn[k] * b + j, e = i * b + j;
           if (row >= n || col >= n) continue;
-          const float t = float((words[2 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0f;
+          const float t = float((words[3 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0f;
           for (int c = 0; c < 3; ++c)
-            out.channel[c][size_t(row) * n + col] = m.globalScale * scale[c] * (t * t);
+            out.channel[c][size_t(row) * n + col] = m.rowColour[size_t(row) * 4 + c] *
+                                                    m.columnColour[size_t(col) * 4 + c] * m.globalScale *
+                                                    (scale[c] * (t * t) + offset[c]);
         }
     }
   return out;
@@ -327,18 +423,26 @@ std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<gl
   for (uint32_t br = 0; br < m.blockRows; ++br)
     for (uint32_t k = m.blockRowStart[br]; k < m.blockRowStart[br + 1]; ++k) {
       const uint32_t* words = m.blockData.data() + uint64_t(k) * m.wordsPerBlock();
-      const glm::dvec3 scale = double(m.globalScale) * glm::dvec3(halfToFloat(uint16_t(words[0])),
-                                                                  halfToFloat(uint16_t(words[0] >> 16)),
-                                                                  halfToFloat(uint16_t(words[1])));
+      float s[3], o[3];
+      decodeHeader(words, s, o);
+      const glm::dvec3 scale = double(m.globalScale) * glm::dvec3(s[0], s[1], s[2]);
+      const glm::dvec3 offset = double(m.globalScale) * glm::dvec3(o[0], o[1], o[2]);
       for (uint32_t i = 0; i < b && br * b + i < n; ++i) {
-        glm::dvec3 sum(0.0);
+        glm::dvec3 sum(0.0), plain(0.0);
         for (uint32_t j = 0; j < b; ++j) {
           const uint32_t col = m.blockColumn[k] * b + j, e = i * b + j;
           if (col >= n) break;
-          const double t = double((words[2 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0;
-          sum += (t * t) * glm::dvec3(x[col]);
+          const double t = double((words[3 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0;
+          const glm::dvec3 xc = glm::dvec3(x[col]) * glm::dvec3(m.columnColour[size_t(col) * 4],
+                                                                m.columnColour[size_t(col) * 4 + 1],
+                                                                m.columnColour[size_t(col) * 4 + 2]);
+          sum += (t * t) * xc;
+          plain += xc;
         }
-        y[br * b + i] += scale * sum;
+        const uint32_t row = br * b + i;
+        y[row] += glm::dvec3(m.rowColour[size_t(row) * 4], m.rowColour[size_t(row) * 4 + 1],
+                             m.rowColour[size_t(row) * 4 + 2]) *
+                  (scale * sum + offset * plain);
       }
     }
   return y;

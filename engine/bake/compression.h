@@ -6,17 +6,22 @@
 // (B = 8 or 16; the last block row/column padded with zeros). Blocks whose entries are all
 // zero are not stored. Per block row r: blocks blockRowStart[r] .. blockRowStart[r+1]-1, each
 // with its block column blockColumn[k] and wordsPerBlock() uint32 words in blockData:
-//   word 0: packHalf2x16(scale.r, scale.g)      word 1: packHalf2x16(scale.b, 0)
-//   words 2..: B*B uint8 codes q, row-major (row i of the block starts at word 2 + i*B/4),
+//   word 0: packHalf2x16(scale.r, scale.g)    word 1: packHalf2x16(scale.b, offset.r)
+//   word 2: packHalf2x16(offset.g, offset.b)
+//   words 3..: B*B uint8 codes q, row-major (row i of the block starts at word 3 + i*B/4),
 //              4 per word, least significant byte first
-// Entry value, channel c:  globalScale * scale_c * (q / 255)^2.
+// Entry value, channel c:  rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * (q / 255)^2 + offset_c)
+// with one colour factor per receiver row i and per sender column j (3 floats each, stored
+// as rowColour / columnColour, 4 per patch with the 4th unused): the part of the matrix's colour
+// that follows its receiver or its sender (e.g. a receiver next to the red wall sees red
+// light from every sender) factored out before the blocks are fitted.
 // Codes encode the channel mean of an entry (square-root companding: fine steps for small
-// values); the per-block channel scales carry the block's colour.
+// values); the per-block affine map per channel carries the block's colour: the offset follows
+// the smooth, coloured multi-bounce light, the codes the colourless first-bounce detail.
 // compressMatrix() chooses: globalScale = largest entry / 1024 (scales stay far from the half
 // range's ends; no subnormal scales are written); codes from the mean, then twice the
-// least-squares scales for the codes (rows weighted by 1 / their row sum^2, i.e. for error
-// relative to each receiver) and the best code for those scales. Colour that varies inside a
-// block is the format's main error (the codes are exact to ~0.02 % in M x).
+// least-squares affine map for the codes (rows weighted by 1 / their row sum^2, i.e. for error
+// relative to each receiver) and the best code for that map.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -39,11 +44,14 @@ struct CompressedMatrix {
   std::vector<uint32_t> blockRowStart;  // blockRows + 1
   std::vector<uint32_t> blockColumn;    // one per stored block
   std::vector<uint32_t> blockData;      // wordsPerBlock() per stored block
+  std::vector<float> rowColour;         // 4 per patch (rgb, 0)
+  std::vector<float> columnColour;      // 4 per patch (rgb, 0)
 
-  uint32_t wordsPerBlock() const { return 2 + blockSize * blockSize / 4; }
+  uint32_t wordsPerBlock() const { return 3 + blockSize * blockSize / 4; }
   uint64_t blockCount() const { return blockColumn.size(); }
   uint64_t bytes() const {
-    return 4 * (uint64_t(blockRowStart.size()) + blockColumn.size() + blockData.size());
+    return 4 * (uint64_t(blockRowStart.size()) + blockColumn.size() + blockData.size() + rowColour.size() +
+                columnColour.size());
   }
 };
 

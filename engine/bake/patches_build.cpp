@@ -210,6 +210,16 @@ uint64_t patchMortonCode(const glm::vec3& centre, const scene::Bounds& bounds) {
   return code;
 }
 
+uint32_t patchFacing(const glm::vec3& n) {
+  const glm::vec3 a = glm::abs(n);
+  const int axis = a.x >= a.y && a.x >= a.z ? 0 : a.y >= a.z ? 1 : 2;
+  return uint32_t(2 * axis + (n[axis] > 0 ? 1 : 0));
+}
+
+uint64_t patchOrderKey(const Patch& patch, const scene::Bounds& bounds) {
+  return uint64_t(patchFacing(patch.normal)) << 61 | patchMortonCode(patch.centre, bounds) >> 2;
+}
+
 PatchSet buildPatches(const Scene& scene, float patchSize, const PatchOptions& options,
                       const Progress& progress) {
   const std::string label = detail::sceneLabel(scene);
@@ -618,9 +628,9 @@ PatchSet buildPatches(const Scene& scene, float patchSize, const PatchOptions& o
   });
   members = {};
 
-  // Morton order of the centres (ties keep the grouping order).
+  // By facing, then Morton order of the centres (ties keep the grouping order).
   std::vector<uint64_t> code(np);
-  for (size_t i = 0; i < np; ++i) code[i] = patchMortonCode(patches[i].centre, bounds);
+  for (size_t i = 0; i < np; ++i) code[i] = patchOrderKey(patches[i], bounds);
   std::vector<uint32_t> order(np);
   std::iota(order.begin(), order.end(), 0u);
   std::stable_sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) { return code[x] < code[y]; });

@@ -92,11 +92,17 @@ Bake syntheticBake(Compression compression, uint32_t n = 37) {
         if ((r + c) % 2 == 0) {
           M.blockColumn.push_back(c);
           M.blockData.push_back(0x3c003800u);  // half 0.5, 1.0
-          M.blockData.push_back(0x00003a00u);  // half 0.75, 0
-          for (uint32_t w = 2; w < M.wordsPerBlock(); ++w) M.blockData.push_back(rng());
+          M.blockData.push_back(0x2e663a00u);  // half 0.75, 0.1
+          M.blockData.push_back(0x00002e66u);  // half 0.1, 0
+          for (uint32_t w = 3; w < M.wordsPerBlock(); ++w) M.blockData.push_back(rng());
         }
       M.blockRowStart.push_back(M.blockColumn.size());
     }
+    for (uint32_t i = 0; i < n; ++i)
+      for (int c = 0; c < 4; ++c) {
+        M.rowColour.push_back(c < 3 ? 0.5f + u(rng) : 0.0f);
+        M.columnColour.push_back(c < 3 ? 0.5f + u(rng) : 0.0f);
+      }
   }
   b.stageSeconds = {{"patches", 0.25}, {"form factors", 3.5}, {"transport", 1.125}, {"compression", 0.0625}};
   return b;
@@ -157,6 +163,8 @@ void expectSameBake(const Bake& a, const Bake& b) {
   EXPECT_EQ(a.matrix.blockRowStart, b.matrix.blockRowStart);
   EXPECT_EQ(a.matrix.blockColumn, b.matrix.blockColumn);
   EXPECT_EQ(a.matrix.blockData, b.matrix.blockData);
+  EXPECT_EQ(a.matrix.rowColour, b.matrix.rowColour);
+  EXPECT_EQ(a.matrix.columnColour, b.matrix.columnColour);
   EXPECT_EQ(a.dense.n, b.dense.n);
   for (int c = 0; c < 3; ++c) EXPECT_EQ(a.dense.channel[c], b.dense.channel[c]);
   EXPECT_EQ(a.stageSeconds, b.stageSeconds);
@@ -207,7 +215,8 @@ Offsets offsetsOf(const Bake& b) {
   at += 8 + 4 * b.formFactors.column.size() + 8 + 4 * b.formFactors.value.size() + 48 + 16;
   at += 8 + 4 * b.matrix.blockRowStart.size() + 8 + 4 * b.matrix.blockColumn.size();
   o.blockData = at;
-  at += 8 + 4 * b.matrix.blockData.size() + 4;
+  at += 8 + 4 * b.matrix.blockData.size();
+  at += 8 + 4 * b.matrix.rowColour.size() + 8 + 4 * b.matrix.columnColour.size() + 4;
   o.dense = at;
   return o;
 }
@@ -484,7 +493,8 @@ TEST_F(BakeFileTest, AnotherFormatVersionIsStale) {
   writeBytes(file, bytes);
   const BakeFileResult r = readBakeFile(file, b.sceneHash, b.params);
   EXPECT_EQ(r.state, BakeFileState::Stale) << r.message;
-  EXPECT_EQ(r.message, file.string() + ": stale (bake file format version 2, this build reads version 1)");
+  EXPECT_EQ(r.message, file.string() + ": stale (bake file format version " + std::to_string(kBakeFileVersion + 1) +
+                           ", this build reads version " + std::to_string(kBakeFileVersion) + ")");
 }
 
 TEST_F(BakeFileTest, NotABakeFile) {

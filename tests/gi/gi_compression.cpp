@@ -51,7 +51,8 @@ std::vector<glm::vec3> randomVector(uint32_t n, uint32_t seed) {
   return v;
 }
 
-float halfToFloatReference(uint16_t h) {  // normal halves only, which is all the tests use
+float halfToFloatReference(uint16_t h) {  // zero and normal halves only, which is all the tests use
+  if ((h & 0x7fff) == 0) return 0.0f;
   const float magnitude = std::ldexp(1.0f + float(h & 0x3ff) / 1024.0f, int((h >> 10) & 0x1f) - 15);
   return (h & 0x8000) ? -magnitude : magnitude;
 }
@@ -169,15 +170,16 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
   m.globalScale = 0.25f;
   m.blockRowStart = {0, 1, 1, 2};
   m.blockColumn = {2, 1};
-  const uint16_t red = 0x3C00, green = 0x3800, blue = 0x4000;  // 1, 0.5, 2
-  const uint16_t red2 = 0x4200, green2 = 0x3400, blue2 = 0x3555;  // 3, 0.25, 0.333
+  // Scales (r, g, b) and offsets (r, g, b) per block, as halves.
+  const uint16_t h[2][6] = {{0x3C00, 0x3800, 0x4000, 0x2E66, 0x0000, 0xAE66},   // 1, 0.5, 2 | 0.1, 0, -0.1
+                            {0x4200, 0x3400, 0x3555, 0x0000, 0x3400, 0x3C00}};  // 3, 0.25, 0.333 | 0, 0.25, 1
   auto codeOf = [](uint32_t block, uint32_t i, uint32_t j) {
     return uint8_t((block * 97 + i * 8 + j * 3 + 1) & 0xff);
   };
   for (uint32_t block = 0; block < 2; ++block) {
-    m.blockData.push_back(block == 0 ? uint32_t(red) | uint32_t(green) << 16
-                                     : uint32_t(red2) | uint32_t(green2) << 16);
-    m.blockData.push_back(block == 0 ? blue : blue2);
+    m.blockData.push_back(uint32_t(h[block][0]) | uint32_t(h[block][1]) << 16);
+    m.blockData.push_back(uint32_t(h[block][2]) | uint32_t(h[block][3]) << 16);
+    m.blockData.push_back(uint32_t(h[block][4]) | uint32_t(h[block][5]) << 16);
     for (uint32_t w = 0; w < 16; ++w) {
       uint32_t word = 0;
       for (uint32_t b = 0; b < 4; ++b) {
@@ -187,24 +189,31 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
       m.blockData.push_back(word);
     }
   }
+  for (uint32_t i = 0; i < 20; ++i)
+    for (int c = 0; c < 4; ++c) {
+      m.rowColour.push_back(c < 3 ? 1.0f + 0.1f * float(i % 3) + 0.2f * float(c) : 0.0f);
+      m.columnColour.push_back(c < 3 ? 2.0f - 0.05f * float(i % 5) - 0.3f * float(c) : 0.0f);
+    }
   ASSERT_EQ(m.blockData.size(), 2u * m.wordsPerBlock());
-  EXPECT_EQ(m.bytes(), 4u * (4 + 2 + 36));
+  EXPECT_EQ(m.bytes(), 4u * (4 + 2 + 38 + 2 * 80));
 
   const DenseRGB d = decompressMatrix(m);
   ASSERT_EQ(d.n, 20u);
-  const uint16_t scales[2][3] = {{red, green, blue}, {red2, green2, blue2}};
   for (uint32_t i = 0; i < 20; ++i)
     for (uint32_t j = 0; j < 20; ++j)
       for (int c = 0; c < 3; ++c) {
         int block = -1;
         if (i < 8 && j >= 16) block = 0;
         if (i >= 16 && j >= 8 && j < 16) block = 1;
-        double expected = 0;
+        double expected = 0, magnitude = 0;  // magnitude: of the terms, for float rounding
         if (block >= 0) {
-          const double q = codeOf(block, i % 8, j % 8);
-          expected = 0.25 * halfToFloatReference(scales[block][c]) * (q / 255) * (q / 255);
+          const double q = codeOf(block, i % 8, j % 8), f = m.rowColour[i * 4 + c] * m.columnColour[j * 4 + c] * 0.25;
+          const double su = halfToFloatReference(h[block][c]) * (q / 255) * (q / 255),
+                       o = halfToFloatReference(h[block][3 + c]);
+          expected = f * (su + o);
+          magnitude = f * (std::abs(su) + std::abs(o));
         }
-        ASSERT_NEAR(d.at(c, i, j), expected, 1e-6 * expected) << i << ", " << j << ", channel " << c;
+        ASSERT_NEAR(d.at(c, i, j), expected, 1e-6 * magnitude + 1e-12) << i << ", " << j << ", channel " << c;
       }
   // multiply() reads the same format.
   const std::vector<glm::vec3> x = randomVector(20, 1);
@@ -214,7 +223,8 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
 }
 
 TEST(Compression, EncodedWordsFollowTheFormat) {
-  // One entry (1, 5) of colour (2, 1, 0.5) * 0.01 in a 16 x 16 matrix, blocks of 8.
+  // One entry (1, 5) of colour (2, 1, 0.5) * 0.01 in a 16 x 16 matrix, blocks of 8, and a grey
+  // entry (9, 10).
   DenseRGB m = zeroMatrix(16);
   set(m, 1, 5, glm::vec3(2.0f, 1.0f, 0.5f) * 0.01f);
   set(m, 9, 10, glm::vec3(0.01f));  // block (1, 1): grey
@@ -222,19 +232,20 @@ TEST(Compression, EncodedWordsFollowTheFormat) {
   ASSERT_EQ(c.blockCount(), 2u);
   EXPECT_EQ(c.blockRowStart, (std::vector<uint32_t>{0, 1, 2}));
   EXPECT_EQ(c.blockColumn, (std::vector<uint32_t>{0, 1}));
+  ASSERT_EQ(c.rowColour.size(), 64u);
+  ASSERT_EQ(c.columnColour.size(), 64u);
   const uint32_t* b0 = c.blockData.data();
-  // The entry is the block's largest: code 255 at byte 1 of word 2 + (1 * 8 + 5) / 4 = 5.
-  for (uint32_t w = 2; w < 18; ++w) EXPECT_EQ(b0[w], w == 5 ? 0xFFu << 8 : 0u) << "word " << w;
-  const float s[3] = {halfToFloatReference(uint16_t(b0[0])), halfToFloatReference(uint16_t(b0[0] >> 16)),
-                      halfToFloatReference(uint16_t(b0[1]))};
-  EXPECT_EQ(b0[1] >> 16, 0u);
-  EXPECT_NEAR(c.globalScale * s[0], 0.02f, 0.02f * 1e-3f);
-  EXPECT_NEAR(c.globalScale * s[1], 0.01f, 0.01f * 1e-3f);
-  EXPECT_NEAR(c.globalScale * s[2], 0.005f, 0.005f * 1e-3f);
-  const uint32_t* b1 = b0 + c.wordsPerBlock();  // entry (1, 2) of block (1, 1): word 2 + 10/4, byte 2
-  for (uint32_t w = 2; w < 18; ++w) EXPECT_EQ(b1[w], w == 4 ? 0xFFu << 16 : 0u) << "word " << w;
-  EXPECT_EQ(b1[0] & 0xffff, b1[0] >> 16);  // grey: equal scales
-  EXPECT_EQ(b1[0] & 0xffff, b1[1]);
+  // The entry is the block's largest: code 255 at byte 1 of word 3 + (1 * 8 + 5) / 4 = 6.
+  for (uint32_t w = 3; w < 19; ++w) EXPECT_EQ(b0[w], w == 6 ? 0xFFu << 8 : 0u) << "word " << w;
+  const uint32_t* b1 = b0 + c.wordsPerBlock();  // entry (1, 2) of block (1, 1): word 3 + 10/4, byte 2
+  for (uint32_t w = 3; w < 19; ++w) EXPECT_EQ(b1[w], w == 5 ? 0xFFu << 16 : 0u) << "word " << w;
+  // Decoded, both entries come back (scales, offsets and colour factors together).
+  const DenseRGB d = decompressMatrix(c);
+  EXPECT_NEAR(d.at(0, 1, 5), 0.02f, 0.02f * 1e-3f);
+  EXPECT_NEAR(d.at(1, 1, 5), 0.01f, 0.01f * 1e-3f);
+  EXPECT_NEAR(d.at(2, 1, 5), 0.005f, 0.005f * 1e-3f);
+  for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(d.at(ch, 9, 10), 0.01f, 0.01f * 1e-3f);
+  EXPECT_NEAR(d.at(0, 1, 4), 0.0f, 1e-6f);  // a zero entry next to it stays (nearly) zero
 }
 
 TEST(Compression, SkipsEmptyBlocks) {
@@ -247,7 +258,7 @@ TEST(Compression, SkipsEmptyBlocks) {
   EXPECT_EQ(c.blockCount(), 3u);
   EXPECT_EQ(c.blockRowStart, (std::vector<uint32_t>{0, 1, 2, 2, 3}));
   EXPECT_EQ(c.blockColumn, (std::vector<uint32_t>{0, 3, 3}));
-  EXPECT_EQ(c.bytes(), 4u * (5 + 3 + 3 * 66));
+  EXPECT_EQ(c.bytes(), 4u * (5 + 3 + 3 * 67 + 2 * 4 * 64));
   const DenseRGB d = decompressMatrix(c);
   EXPECT_NEAR(d.at(0, 20, 60), 0.5f, 1e-3f);
   EXPECT_EQ(d.at(1, 20, 60), 0.0f);
@@ -267,7 +278,8 @@ TEST(Compression, DenseMatrixIsTenTimesSmaller) {
     const CompressedMatrix c = compressMatrix(m, b, 2);
     EXPECT_EQ(c.blockCount(), uint64_t(256 / b) * (256 / b));
     const double ratio = double(m.bytes()) / double(c.bytes());
-    EXPECT_GE(ratio, 10.0) << "block" << b;
+    // block16: 67 words + a column per 256 entries; block8: 20 words per 64 (9.6x).
+    EXPECT_GE(ratio, b == 16 ? 10.0 : 8.5) << "block" << b;
     // Entry errors: the 8-bit codes and the colour noise the per-block scales cannot follow.
     const DenseRGB d = decompressMatrix(c);
     double sumError = 0, sum = 0;
@@ -301,21 +313,24 @@ TEST(Compression, MultiplyEqualsDecompressThenMultiply) {
 }
 
 TEST(Compression, IndirectLightErrorOnClosedBox) {
-  // The bound of the format: codes carry the entry, the per-block scales the colour. Mild
-  // colours (Sponza-like): mean error below 1 %. Saturated Cornell walls: the colour of an
-  // entry varies inside a block (receivers nearer the red wall are redder), about 2.5 % mean.
-  // Measured at 864 patches (block8 / block16): mild 0.76 / 0.87 % mean, 2.5 / 2.5 % max for
-  // random B0; saturated 2.3 / 2.6 % mean, 8.8 / 9.7 % max.
+  // The bound of the format: codes carry the entry, the per-block affine maps and the row and
+  // column colour factors its colour. Measured at 864 patches (block8 / block16), mean / max:
+  // mild colours 0.06 / 0.26 % and 0.07 / 0.29 % for random B0, 0.11 / 0.54 % and 0.13 / 0.67 %
+  // for a point light; saturated Cornell walls 0.18 / 0.77 % and 0.21 / 0.74 % (random),
+  // 0.35 / 2.1 % and 0.40 / 2.0 % (point light). Bounds: mean < 0.5 % and max < 2 % (mild),
+  // mean < 1 % and max < 5 % (saturated).
   struct Bound {
     bool saturated;
     double mean, max;
   };
-  for (const Bound& bound : {Bound{false, 0.01, 0.05}, Bound{true, 0.03, 0.2}}) {
+  for (const Bound& bound : {Bound{false, 0.005, 0.02}, Bound{true, 0.01, 0.05}}) {
     const Box box = closedBox(12, bound.saturated);
     const DenseRGB T = transportMatrices(box.F, box.albedo, {kInfiniteBounces}, 2)[0];
     for (uint32_t b : {8u, 16u}) {
       const CompressedMatrix c = compressMatrix(T, b, 2);
-      EXPECT_GE(double(T.bytes()) / double(c.bytes()), 10.0);
+      // block16 (the default) at least 10x smaller; block8 (3 + 16 + 1 words per 64 entries,
+      // plus 32 bytes of colour factors per patch) about 9.3x at this size.
+      EXPECT_GE(double(T.bytes()) / double(c.bytes()), b == 16 ? 10.0 : 9.0);
       for (int input = 0; input < 2; ++input) {
         const CompressionError e =
             measureCompressionError(c, T, {input ? lightInput(box) : randomVector(T.n, 6)});

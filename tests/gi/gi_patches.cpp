@@ -73,6 +73,14 @@ uint64_t morton(glm::vec3 c, const scene::Bounds& b) {  // the documented order,
   return code;
 }
 
+// The documented sort key, written again: facing (2 * dominant axis + positive), then Morton.
+uint64_t orderKey(const bake::Patch& p, const scene::Bounds& b) {
+  const glm::vec3 a = glm::abs(p.normal);
+  const int axis = a.x >= a.y && a.x >= a.z ? 0 : a.y >= a.z ? 1 : 2;
+  const uint64_t facing = 2 * axis + (p.normal[axis] > 0 ? 1 : 0);
+  return facing << 61 | morton(p.centre, b) >> 2;
+}
+
 // Everything that must hold for any patch set of any render mesh.
 void expectValid(const Scene& render, const PatchSet& ps, float patchSize) {
   const size_t nt = render.triangleCount(), np = ps.size();
@@ -113,11 +121,11 @@ void expectValid(const Scene& render, const PatchSet& ps, float patchSize) {
   const double total = totalArea(render);
   EXPECT_NEAR(areaSum, total, 1e-4 * total);
 
-  // Morton order of the centres over the render mesh's vertex bounds.
+  // By facing, then Morton order of the centres over the render mesh's vertex bounds.
   scene::Bounds b;
   for (const Vertex& v : render.vertices) b.extend(v.position);
   for (uint32_t p = 1; p < np; ++p)
-    ASSERT_LE(morton(ps.patches[p - 1].centre, b), morton(ps.patches[p].centre, b)) << "patch " << p;
+    ASSERT_LE(orderKey(ps.patches[p - 1], b), orderKey(ps.patches[p], b)) << "patch " << p;
 
   // Samples: on the patch's triangles, unit normals on the patch's side.
   ASSERT_EQ(ps.samples.size(), np * ps.samplesPerPatch);
@@ -682,7 +690,7 @@ TEST(GiPatches, Sponza) {
   EXPECT_NEAR(areaSum, totalArea(b.render), 1e-4 * areaSum);
   const scene::Bounds bounds = meshBounds(b.render);
   for (uint32_t p = 1; p < ps.size(); ++p)
-    ASSERT_LE(morton(ps.patches[p - 1].centre, bounds), morton(ps.patches[p].centre, bounds));
+    ASSERT_LE(orderKey(ps.patches[p - 1], bounds), orderKey(ps.patches[p], bounds));
   size_t blended = 0;
   for (const VertexPatchWeights& w : ps.vertexWeights) {
     float sum = w.weight[0] + w.weight[1] + w.weight[2] + w.weight[3];
