@@ -4,6 +4,7 @@
 //                shadow maps at the bake's sample points, plus emission
 //   gi gather  - incident indirect irradiance per patch H = T B0: one product with the
 //                multi-bounce matrix T (block-compressed or dense fp32), whatever the bounces
+//                (compressed: after "gi gather prep", B0 times the column colour factors)
 //     or gi bounce 1..K - the classic iterative gather (K products with F), the baseline
 //   gi spread  - H to the render vertices (up to 4 patches each), the buffer forward reads
 // The renderer adds them only when the lights changed (or when asked), so a static scene
@@ -68,9 +69,10 @@ class RadiosityPasses {
   bool compressed_ = false;
   uint32_t blockSize_ = 0;
   float globalScale_ = 1;
-  vk::Pipeline inject_, gather_, gatherDense_, bounce_, spread_;
+  vk::Pipeline inject_, prepare_, gather_, gatherDense_, bounce_, spread_;
   vk::Buffer uniforms_, patches_, samples_, weights_, primary_, irradiance_, ping_[2];
   vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_;  // compressed matrix
+  vk::Buffer scaled_, blockSums_;  // per frame: B0 * column colours, and its block-column sums
   vk::Buffer dense_[3];                                  // dense matrix, or F (iterative) in [0]
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;

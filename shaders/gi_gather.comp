@@ -11,10 +11,11 @@ layout(local_size_x = 64) in;
 layout(set = 0, binding = 0, std430) readonly buffer RowStart { uint blockRowStart[]; };
 layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]; };
 layout(set = 0, binding = 2, std430) readonly buffer Data { uint blockData[]; };
-layout(set = 0, binding = 3, std430) readonly buffer Primary { vec4 b0[]; };  // padded to whole blocks
+// x = B0 * column colour factors and its block-column sums (gi_gather_prepare.comp).
+layout(set = 0, binding = 3, std430) readonly buffer Scaled { vec4 x[]; };  // padded to whole blocks
 layout(set = 0, binding = 4, std430) writeonly buffer Irradiance { vec4 h[]; };
 layout(set = 0, binding = 5, std430) readonly buffer RowColour { vec4 rowColour[]; };
-layout(set = 0, binding = 6, std430) readonly buffer ColumnColour { vec4 columnColour[]; };
+layout(set = 0, binding = 6, std430) readonly buffer BlockSums { vec4 blockSum[]; };
 
 layout(push_constant) uniform Push { GiPush push; };
 
@@ -31,18 +32,15 @@ void main() {
          w2 = unpackHalf2x16(blockData[base + 2u]);
     vec3 scale = vec3(w0, w1.x), offset = vec3(w1.y, w2);
     uint word = base + 3u + inBlock * (B / 4u);
-    uint col = blockColumn[k] * B;
-    vec3 acc = vec3(0), plain = vec3(0);
+    uint J = blockColumn[k], col = J * B;
+    vec3 acc = vec3(0);
     for (uint w = 0u; w < B / 4u; ++w) {
       vec4 q = vec4(unpackUnorm4x8(blockData[word + w]));  // q / 255
       q *= q;
-      vec3 x0 = b0[col].rgb * columnColour[col].rgb, x1 = b0[col + 1u].rgb * columnColour[col + 1u].rgb,
-           x2 = b0[col + 2u].rgb * columnColour[col + 2u].rgb, x3 = b0[col + 3u].rgb * columnColour[col + 3u].rgb;
-      acc += q.x * x0 + q.y * x1 + q.z * x2 + q.w * x3;
-      plain += x0 + x1 + x2 + x3;
+      acc += q.x * x[col].rgb + q.y * x[col + 1u].rgb + q.z * x[col + 2u].rgb + q.w * x[col + 3u].rgb;
       col += 4u;
     }
-    sum += scale * acc + offset * plain;
+    sum += scale * acc + offset * blockSum[J].rgb;
   }
   h[row] = vec4(rowColour[row].rgb * sum * push.scale.x, 0.0);
 }

@@ -274,6 +274,7 @@ int run(const Options& o) {
         if (b0.empty()) {
           r.renderOffscreen(frame, extent, false);
           b0 = r.radiosity()->readPrimary();
+          measure(r, frame, extent, o.frames);  // warm-up (shader compilation, caches), not recorded
         }
         const Timing t = measure(r, frame, extent, o.frames);
         json rec = base;
