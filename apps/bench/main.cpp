@@ -251,7 +251,7 @@ int run(const Options& o) {
 
     std::vector<glm::vec3> b0;  // the scene's primary radiosity, from the first GPU run
     std::map<int, double> mbMs, iterMs;
-    double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0;
+    double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0;
     for (int K : o.bounces) {
       if (g_interrupted) throw bake::Cancelled();
       bake::TransportStats ts;
@@ -294,10 +294,11 @@ int run(const Options& o) {
           const bake::CompressionError e = bake::measureCompressionError(b.matrix, T[0], {b0, random});
           rec["rel_error_mean"] = e.mean;
           rec["rel_error_max"] = e.max;
+          rec["rel_error_energy"] = e.energy;  // sum |error| / sum |exact| over patches
           rec["matrix_bytes"] = b.matrix.bytes();
           if (K == bake::kInfiniteBounces) {
             denseBytes = double(T[0].bytes()), compressedBytes = double(b.matrix.bytes());
-            errMean = e.mean, errMax = e.max;
+            errMean = e.mean, errMax = e.max, errEnergy = e.energy;
           }
           mbMs[K] = t.giMs;
         } else {
@@ -328,11 +329,13 @@ int run(const Options& o) {
     s["scene"] = base["scene"];
     s["patches"] = n;
     if (mbMs.count(1) && mbMs.count(8)) s["multibounce_k8_over_k1"] = mbMs[8] / mbMs[1];
+    if (mbMs.count(2) && mbMs.count(8)) s["multibounce_k8_over_k2"] = mbMs[8] / mbMs[2];
     if (mbMs.count(3) && iterMs.count(3)) s["iterative_k3_over_multibounce_k3"] = iterMs[3] / mbMs[3];
     if (compressedBytes > 0) {
       s["compression_ratio_inf"] = denseBytes / compressedBytes;
       s["compressed_rel_error_mean_inf"] = errMean;
       s["compressed_rel_error_max_inf"] = errMax;
+      s["compressed_rel_error_energy_inf"] = errEnergy;
     }
     std::printf("  summary: %s\n", s.dump().c_str());
     out["summary"].push_back(s);

@@ -63,6 +63,7 @@ std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<gl
 
 struct CompressionError {
   double mean = 0, max = 0;  // relative error of M x per patch (see below)
+  double energy = 0;         // sum_i |y'_i - y_i|_1 / sum_i |y_i|_1: the error weighted by the light
 };
 // For each x in `inputs`: per patch e_i = |y'_i - y_i|_1 / max(|y_i|_1, 1e-3 * mean_i |y_i|_1),
 // y = exact x, y' = compressed x; mean and max over patches and inputs.

@@ -36,17 +36,28 @@ inline bool hitsAny(const scene::Scene& s, glm::dvec3 o, glm::dvec3 d, double tm
   return false;
 }
 
-// Irradiance at x from a unit-radiance Lambertian quad (Lambert's formula), receiver in front.
+// Irradiance at x from a unit-radiance Lambertian quad (Lambert's formula) over the part of
+// the quad above x's horizon (clipped by x's tangent plane), receiver in front of the light.
 inline double quadIrradiance(glm::dvec3 x, glm::dvec3 n, const scene::Light& l) {
   const glm::dvec3 c = l.position, u = l.extentU, v = l.extentV;
-  const glm::dvec3 p[4] = {c - u - v, c + u - v, c + u + v, c - u + v};
-  double sum = 0;
+  const glm::dvec3 p[4] = {c - u - v - x, c + u - v - x, c + u + v - x, c - u + v - x};
+  glm::dvec3 q[5];
+  int m = 0;
   for (int i = 0; i < 4; ++i) {
-    const glm::dvec3 a = glm::normalize(p[i] - x), b = glm::normalize(p[(i + 1) % 4] - x);
-    const glm::dvec3 axb = glm::cross(a, b);
-    sum += std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0)) * glm::dot(n, glm::normalize(axb));
+    const glm::dvec3 a = p[i], b = p[(i + 1) % 4];
+    const double da = glm::dot(n, a), db = glm::dot(n, b);
+    if (da >= 0) q[m++] = a;
+    if ((da >= 0) != (db >= 0)) q[m++] = a + (b - a) * (da / (da - db));
   }
-  return std::max(0.0, 0.5 * std::abs(sum));  // every sample below sees the whole quad
+  if (m < 3) return 0.0;
+  double sum = 0;
+  for (int i = 0; i < m; ++i) {
+    const glm::dvec3 a = glm::normalize(q[i]), b = glm::normalize(q[(i + 1) % m]);
+    const glm::dvec3 axb = glm::cross(a, b);
+    if (glm::length(axb) > 1e-15)
+      sum += std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0)) * glm::dot(n, glm::normalize(axb));
+  }
+  return std::max(0.0, 0.5 * std::abs(sum));
 }
 
 }  // namespace bounce::test
