@@ -65,3 +65,10 @@ if(TARGET bake)
     ${CMAKE_BINARY_DIR}/test-app/bake)
   set_tests_properties(app.bake PROPERTIES LABELS app TIMEOUT 300)
 endif()
+
+# The GI benchmark on a tiny bake: records with every field the README and the targets use.
+if(TARGET bench)
+  add_test(NAME app.bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/bench.sh $<TARGET_FILE:bench>
+    ${CMAKE_BINARY_DIR}/test-app/bench)
+  set_tests_properties(app.bench PROPERTIES LABELS app TIMEOUT 300)
+endif()

@@ -128,6 +128,20 @@ std::filesystem::path scenePath(const std::string& name) {
   return name;
 }
 
+// The source tree's `git describe` now (the build's configure-time version if git or the
+// tree is not there), so that records name the code that was measured.
+std::string bounceVersion() {
+  const std::string cmd = "git -C \"" + std::string(BOUNCE_SOURCE_DIR) + "\" describe --always --dirty 2>/dev/null";
+  std::string out;
+  if (FILE* p = popen(cmd.c_str(), "r")) {
+    char buf[128];
+    while (std::fgets(buf, sizeof buf, p)) out += buf;
+    pclose(p);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  return out.empty() ? std::string(BOUNCE_VERSION) : out;
+}
+
 std::string cpuName() {
   std::ifstream f("/proc/cpuinfo");
   std::string line;
@@ -209,7 +223,7 @@ int run(const Options& o) {
   vk::Context ctx(copts);
   std::printf("device: %s\n", ctx.deviceDescription().c_str());
   json out;
-  out["bounce_version"] = BOUNCE_VERSION;
+  out["bounce_version"] = bounceVersion();
   out["device"] = ctx.deviceDescription();
   out["cpu"] = cpuName();
   out["records"] = json::array();
