@@ -113,11 +113,10 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
       columnColour_ = storage(ctx, columns, "gi matrix column colours");
       scaled_ = zeroed(ctx, VkDeviceSize(columns.size()) * 4, "gi scaled primary radiosity");
-      blockSums_ = zeroed(ctx, VkDeviceSize(m.blockRows) * 16, "gi block column sums");
       prepare_ = vk::createComputePipeline(
           ctx, spv_gi_gather_prepare_comp,
           computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
           sizeof(gpu::GiPush), "gi gather prep");
       rowsForB0 = std::max(rowsForB0, m.blockRows * m.blockSize);
       // Chunks of whole block rows whose data fits one binding (offset aligned down).
@@ -142,8 +141,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
           ctx, spv_gi_gather_comp,
           computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
           sizeof(gpu::GiPush), "gi gather");
     } else {
       const bake::DenseRGB& m = bake.dense;
@@ -219,7 +217,7 @@ std::vector<RadiosityPasses::Chunk> RadiosityPasses::rowChunks(uint32_t rowBytes
 VkDeviceSize RadiosityPasses::bytes() const {
   VkDeviceSize total = 0;
   for (const vk::Buffer* b : {&uniforms_, &patches_, &samples_, &weights_, &primary_, &irradiance_, &ping_[0],
-                              &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &scaled_, &blockSums_, &dense_[0], &dense_[1],
+                              &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &scaled_, &dense_[0], &dense_[1],
                               &dense_[2]})
     if (*b) total += b->size;
   return total;
@@ -304,9 +302,9 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
 
 void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::BufferHandle& h) {
   struct Gather {
-    fg::BufferHandle m[3], colour, x, sums, h;
+    fg::BufferHandle m[3], colour, x, h;
   };
-  fg::BufferHandle m[3], colour, x = b0, sums;
+  fg::BufferHandle m[3], colour, x = b0;
   if (compressed_) {
     m[0] = graph.importBuffer("gi matrix block rows", blockRowStart_.buffer, {blockRowStart_.size});
     m[1] = graph.importBuffer("gi matrix block columns", blockColumn_.buffer, {blockColumn_.size});
@@ -315,7 +313,7 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
     const fg::BufferHandle columns =
         graph.importBuffer("gi matrix column colours", columnColour_.buffer, {columnColour_.size});
     struct Prepare {
-      fg::BufferHandle b0, columns, x, sums;
+      fg::BufferHandle b0, columns, x;
     };
     const auto& prep = graph.addPass<Prepare>(
         "gi gather prep",
@@ -324,8 +322,6 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
           d.columns = b.read(columns, fg::Access::StorageReadCompute);
           d.x = b.write(graph.importBuffer("gi scaled primary radiosity", scaled_.buffer, {scaled_.size}),
                         fg::Access::StorageWriteCompute);
-          d.sums = b.write(graph.importBuffer("gi block column sums", blockSums_.buffer, {blockSums_.size}),
-                           fg::Access::StorageWriteCompute);
         },
         [this](const Prepare& d, fg::PassContext& pc) {
           vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, prepare_.pipeline);
@@ -333,16 +329,14 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
               .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
               .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.columns))
               .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.x))
-              .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.sums))
               .push(ctx_, pc.cmd, prepare_);
-          const uint32_t blockColumns = uint32_t(blockSums_.size / 16);
+          const uint32_t count = uint32_t(scaled_.size / 16);
           gpu::GiPush push{};
-          push.counts = glm::uvec4(blockColumns, blockSize_, 0, 0);
+          push.counts = glm::uvec4(count, 0, 0, 0);
           pushConstants(pc.cmd, prepare_, push);
-          vkCmdDispatch(pc.cmd, groups(blockColumns), 1, 1);
+          vkCmdDispatch(pc.cmd, groups(count), 1, 1);
         });
     x = prep.x;
-    sums = prep.sums;
   } else {
     for (int c = 0; c < 3; ++c) m[c] = graph.importBuffer(c == 0 ? "gi matrix r" : c == 1 ? "gi matrix g" : "gi matrix b",
                                                          dense_[c].buffer, {dense_[c].size});
@@ -352,10 +346,7 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
       [&](fg::PassBuilder& b, Gather& d) {
         for (int c = 0; c < 3; ++c) d.m[c] = b.read(m[c], fg::Access::StorageReadCompute);
         d.x = b.read(x, fg::Access::StorageReadCompute);
-        if (compressed_) {
-          d.colour = b.read(colour, fg::Access::StorageReadCompute);
-          d.sums = b.read(sums, fg::Access::StorageReadCompute);
-        }
+        if (compressed_) d.colour = b.read(colour, fg::Access::StorageReadCompute);
         d.h = b.write(h, fg::Access::StorageWriteCompute);
       },
       [this](const Gather& d, fg::PassContext& pc) {
@@ -367,8 +358,7 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
             w.buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[0]))
                 .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[1]))
                 .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[2]), c.offset, c.range)
-                .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.colour))
-                .buffer(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.sums));
+                .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.colour));
           } else {
             for (uint32_t k = 0; k < 3; ++k)
               w.buffer(k, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[k]), c.offset, c.range);

@@ -72,7 +72,7 @@ class RadiosityPasses {
   vk::Pipeline inject_, prepare_, gather_, gatherDense_, bounce_, spread_;
   vk::Buffer uniforms_, patches_, samples_, weights_, primary_, irradiance_, ping_[2];
   vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_;  // compressed matrix
-  vk::Buffer scaled_, blockSums_;  // per frame: B0 * column colours, and its block-column sums
+  vk::Buffer scaled_;  // per frame: B0 * column colours
   vk::Buffer dense_[3];                                  // dense matrix, or F (iterative) in [0]
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;

@@ -34,7 +34,7 @@
 
 namespace bounce::bake {
 
-constexpr uint32_t kBakeFileVersion = 2;  // 2: affine blocks with row and column colour factors
+constexpr uint32_t kBakeFileVersion = 3;  // 2: block offsets and colour factors; 3: offsets times t
 constexpr uint32_t kBakeHeaderBytes = 80;
 constexpr size_t kBakeHeaderChecksumOffset = 16;
 constexpr size_t kBakePayloadChecksumOffset = 72;

@@ -81,13 +81,14 @@ unsigned threadCount(unsigned jobs) {
   return jobs ? jobs : std::max(1u, std::thread::hardware_concurrency());
 }
 
-// One block's encoding: codes from the channel mean, then alternately the least-squares affine
-// map of each channel (value_c = g (s_c u + o_c), u = (q/255)^2; each block row weighted by
+// One block's encoding: codes from the channel mean, then alternately the least-squares map of
+// each channel (value_c = g (s_c u + o_c t), t = q/255, u = t^2; each block row weighted by
 // 1 / its matrix row's magnitude squared, so the error is small relative to each receiver's
 // light, not only to the block's largest entries) and the best code of each entry for that
-// map. The offset o_c follows the colour of the smooth multi-bounce part of the block while
-// the codes follow its (colourless) first-bounce detail: with scales alone, colour that varies
-// inside a block was the format's main error (about 5 % mean in the Cornell Box).
+// map. With a scale alone, colour that varies inside a block was the format's main error
+// (about 5 % mean in the Cornell Box); a constant offset instead of o_c t gave zero entries a
+// value and leaked light into shadowed patches (Sponza: 14 % mean error, up to 8x on unlit
+// patches; with o_c t: 2.4 %).
 class BlockEncoder {
  public:
   BlockEncoder(uint32_t b, float globalScale) : b_(b), g_(globalScale), q_(b * b) {}
@@ -145,33 +146,35 @@ class BlockEncoder {
     w_.resize(bb);
     for (uint32_t e = 0; e < bb; ++e)
       w_[e] = weight[e / b_] / (double(v[e] + v[bb + e] + v[2 * bb + e]) / 3 + kEntryFloor * double(largest) + 1e-300);
-    double su = 0, suu = 0, sw = 0;
+    // Basis u = t^2 and t (t = q / 255): both vanish at q = 0, so an entry coded 0 is exactly
+    // zero and a block's colour term never leaks light between patches that do not see each
+    // other.
+    double suu = 0, sut = 0, stt = 0;
     for (uint32_t e = 0; e < bb; ++e) {
-      const double u = decoded(q_[e]);
-      su += w_[e] * u, suu += w_[e] * u * u, sw += w_[e];
+      const double t = q_[e] / 255.0, u = t * t;
+      suu += w_[e] * u * u, sut += w_[e] * u * t, stt += w_[e] * t * t;
     }
-    const double det = suu * sw - su * su;
+    const double det = suu * stt - sut * sut;
     for (int c = 0; c < 3; ++c) {
-      double suv = 0, sv = 0;
+      double suv = 0, stv = 0;
       for (uint32_t e = 0; e < bb; ++e) {
-        const double u = decoded(q_[e]), x = v[c * bb + e];
-        suv += w_[e] * u * x, sv += w_[e] * x;
+        const double t = q_[e] / 255.0, u = t * t, x = v[c * bb + e];
+        suv += w_[e] * u * x, stv += w_[e] * t * x;
       }
-      double s = 0, o = 0;
-      if (det > 1e-12 * suu * sw) {
-        s = (suv * sw - su * sv) / det;
-        o = (suu * sv - su * suv) / det;
+      double a = 0, o = 0;
+      if (det > 1e-12 * suu * stt) {
+        a = (suv * stt - sut * stv) / det;
+        o = (suu * stv - sut * suv) / det;
       } else if (suu > 0) {
-        s = suv / suu;
+        a = suv / suu;
       }
-      scale[c] = toHalfRange(s / g_);
+      scale[c] = toHalfRange(a / g_);
       offset[c] = toHalfRange(o / g_);
     }
   }
 
-  // Per entry: the code q minimising sum_c (g (s_c u(q) + o_c) - v_c)^2; the unconstrained
-  // optimum is u* = sum_c s_c (v_c / g - o_c) / sum_c s_c^2, and the best code is one of the
-  // two around sqrt(u*).
+  // Per entry: the code q minimising sum_c (g (s_c u(q) + o_c t(q)) - v_c)^2, searched around
+  // the optimum of the pure u term, and 0 (an exact zero) as a candidate.
   void fitCodes(const float* v, const float* scale, const float* offset) {
     const double aa = double(scale[0]) * scale[0] + double(scale[1]) * scale[1] + double(scale[2]) * scale[2];
     if (!(aa > 0)) return;
@@ -179,20 +182,25 @@ class BlockEncoder {
     for (uint32_t e = 0; e < bb; ++e) {
       double target[3], best = 0;
       for (int c = 0; c < 3; ++c) {
-        target[c] = v[c * bb + e] / double(g_) - offset[c];
+        target[c] = v[c * bb + e] / double(g_);
         best += scale[c] * target[c];
       }
       best /= aa;
-      const double t = 255.0 * std::sqrt(std::clamp(best, 0.0, 1.0));
-      const int low = std::min(254, int(t));
-      double errLow = 0, errHigh = 0;
-      for (int c = 0; c < 3; ++c) {
-        const double dl = scale[c] * decoded(uint8_t(low)) - target[c];
-        const double dh = scale[c] * decoded(uint8_t(low + 1)) - target[c];
-        errLow += dl * dl;
-        errHigh += dh * dh;
-      }
-      q_[e] = uint8_t(errHigh < errLow ? low + 1 : low);
+      const int centre = int(std::lround(255.0 * std::sqrt(std::clamp(best, 0.0, 1.0))));
+      auto error = [&](int q) {
+        const double t = q / 255.0, u = t * t;
+        double err = 0;
+        for (int c = 0; c < 3; ++c) {
+          const double d = scale[c] * u + offset[c] * t - target[c];
+          err += d * d;
+        }
+        return err;
+      };
+      int bestCode = 0;
+      double bestError = error(0);
+      for (int q = std::max(1, centre - 6); q <= std::min(255, centre + 6); ++q)
+        if (const double err = error(q); err < bestError) bestError = err, bestCode = q;
+      q_[e] = uint8_t(bestCode);
     }
   }
 
@@ -418,7 +426,7 @@ DenseRGB decompressMatrix(const CompressedMatrix& m) {
           for (int c = 0; c < 3; ++c)
             out.channel[c][size_t(row) * n + col] = m.rowColour[size_t(row) * 4 + c] *
                                                     m.columnColour[size_t(col) * 4 + c] * m.globalScale *
-                                                    (scale[c] * (t * t) + offset[c]);
+                                                    (scale[c] * (t * t) + offset[c] * t);
         }
     }
   return out;
@@ -448,7 +456,7 @@ std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<gl
                                                                 m.columnColour[size_t(col) * 4 + 1],
                                                                 m.columnColour[size_t(col) * 4 + 2]);
           sum += (t * t) * xc;
-          plain += xc;
+          plain += t * xc;
         }
         const uint32_t row = br * b + i;
         y[row] += glm::dvec3(m.rowColour[size_t(row) * 4], m.rowColour[size_t(row) * 4 + 1],

@@ -10,17 +10,19 @@
 //   word 2: packHalf2x16(offset.g, offset.b)
 //   words 3..: B*B uint8 codes q, row-major (row i of the block starts at word 3 + i*B/4),
 //              4 per word, least significant byte first
-// Entry value, channel c:  rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * (q / 255)^2 + offset_c)
+// Entry value, channel c, with t = q / 255:
+//   rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * t^2 + offset_c * t)
 // with one colour factor per receiver row i and per sender column j (3 floats each, stored
 // as rowColour / columnColour, 4 per patch with the 4th unused): the part of the matrix's colour
 // that follows its receiver or its sender (e.g. a receiver next to the red wall sees red
 // light from every sender) factored out before the blocks are fitted.
 // Codes encode the channel mean of an entry (square-root companding: fine steps for small
-// values); the per-block affine map per channel carries the block's colour: the offset follows
-// the smooth, coloured multi-bounce light, the codes the colourless first-bounce detail.
+// values); the per-block map per channel (t^2 and t terms: both vanish at q = 0, so a zero
+// entry - two patches that do not see each other - stays exactly zero) carries the block's
+// colour.
 // compressMatrix() chooses: globalScale = largest entry / 1024 (scales stay far from the half
 // range's ends; no subnormal scales are written); codes from the mean, then twice the
-// least-squares affine map for the codes (rows weighted by 1 / their row sum^2, i.e. for error
+// least-squares map for the codes (rows weighted by 1 / their row sum^2, i.e. for error
 // relative to each receiver) and the best code for that map.
 #include <cstdint>
 #include <string>

@@ -209,7 +209,7 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
         if (block >= 0) {
           const double q = codeOf(block, i % 8, j % 8), f = m.rowColour[i * 4 + c] * m.columnColour[j * 4 + c] * 0.25;
           const double su = halfToFloatReference(h[block][c]) * (q / 255) * (q / 255),
-                       o = halfToFloatReference(h[block][3 + c]);
+                       o = halfToFloatReference(h[block][3 + c]) * (q / 255);
           expected = f * (su + o);
           magnitude = f * (std::abs(su) + std::abs(o));
         }
@@ -245,7 +245,7 @@ TEST(Compression, EncodedWordsFollowTheFormat) {
   EXPECT_NEAR(d.at(1, 1, 5), 0.01f, 0.01f * 1e-3f);
   EXPECT_NEAR(d.at(2, 1, 5), 0.005f, 0.005f * 1e-3f);
   for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(d.at(ch, 9, 10), 0.01f, 0.01f * 1e-3f);
-  EXPECT_NEAR(d.at(0, 1, 4), 0.0f, 1e-6f);  // a zero entry next to it stays (nearly) zero
+  EXPECT_EQ(d.at(0, 1, 4), 0.0f);  // a zero entry next to it stays exactly zero
 }
 
 TEST(Compression, SkipsEmptyBlocks) {
@@ -313,12 +313,12 @@ TEST(Compression, MultiplyEqualsDecompressThenMultiply) {
 }
 
 TEST(Compression, IndirectLightErrorOnClosedBox) {
-  // The bound of the format: codes carry the entry, the per-block affine maps and the row and
-  // column colour factors its colour. Measured at 864 patches (block8 / block16), mean / max:
-  // mild colours 0.06 / 0.26 % and 0.07 / 0.29 % for random B0, 0.11 / 0.54 % and 0.13 / 0.67 %
-  // for a point light; saturated Cornell walls 0.18 / 0.77 % and 0.21 / 0.74 % (random),
-  // 0.35 / 2.1 % and 0.40 / 2.0 % (point light). Bounds: mean < 0.5 % and max < 2 % (mild),
-  // mean < 1 % and max < 5 % (saturated).
+  // The bound of the format: codes carry the entry, the per-block maps (t^2 and t terms) and
+  // the row and column colour factors its colour. Measured at 864 patches (block8 / block16),
+  // mean / max: mild colours 0.06 / 0.25 % and 0.07 / 0.32 % for random B0, 0.10 / 0.46 % and
+  // 0.13 / 0.50 % for a point light; saturated Cornell walls 0.17 / 0.71 % and 0.20 / 0.83 %
+  // (random), 0.34 / 1.9 % and 0.40 / 1.8 % (point light). Bounds: mean < 0.5 % and max < 2 %
+  // (mild), mean < 1 % and max < 5 % (saturated).
   struct Bound {
     bool saturated;
     double mean, max;

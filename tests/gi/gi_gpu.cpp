@@ -127,7 +127,7 @@ TEST_F(GiGpu, IterativeBouncesEqualDoubleReference) {
 // The stated bound of the compressed matrix (README) for the Cornell Box, whose saturated
 // walls are the format's hardest case: mean relative error of the indirect light per patch
 // against the exact infinite-bounce solution below 5 % at this coarse 411-patch bake
-// (measured 3.4 %; 2.1 % at 1074 patches, 1.3 % at 4204).
+// (measured 2.6 %).
 TEST_F(GiGpu, CompressedGatherWithinStatedBoundOfExactSolution) {
   const Baked& b = cornellBake(bake::Compression::Block16);
   passes::Renderer r(ctx(), b.render, {}, &b.bake);
