@@ -3,22 +3,11 @@
 #include <charconv>
 #include <cmath>
 
+#include "apps/common/cli.h"
 #include "engine/error.h"
 
 namespace bounce::walkthrough {
-namespace {
-
-template <class T>
-T number(const std::string& flag, const std::string& text, T lo, T hi) {
-  T value{};
-  const char* end = text.data() + text.size();
-  auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  if (ec != std::errc() || ptr != end || !(value >= lo && value <= hi))
-    throw Error(flag + " " + text + ": expected a number in " + std::to_string(lo) + ".." + std::to_string(hi));
-  return value;
-}
-
-}  // namespace
+using cli::number;
 
 const char* usage() {
   return R"(walkthrough - render a scene with bounce's frame graph
