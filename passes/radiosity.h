@@ -46,8 +46,6 @@ class RadiosityPasses {
 
   uint32_t patchCount() const { return n_; }
   VkDeviceSize bytes() const;  // GPU memory of the GI resources (matrix, patch data, buffers)
-  const RadiosityOptions& options() const { return options_; }
-  bool compressed() const { return compressed_; }
   // Of the last GI frame (waits for nothing: call after the frame's fence).
   std::vector<glm::vec3> readPrimary() const;     // B0 per patch
   std::vector<glm::vec3> readIrradiance() const;  // H per patch

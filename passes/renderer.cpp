@@ -193,6 +193,19 @@ std::vector<scene::Light> initialLights(const scene::Scene& scene) {
   return {sun};
 }
 
+std::vector<scene::Light> lightsAt(const std::vector<scene::Light>& base, const camera::CameraPath* path, double t) {
+  std::vector<scene::Light> lights = base;
+  if (!path) return lights;
+  for (uint32_t i = 0; i < lights.size(); ++i) {
+    const auto pose = path->evaluateLight(i, t);
+    if (!pose) continue;
+    if (pose->position) lights[i].position = *pose->position;
+    if (pose->direction) lights[i].direction = *pose->direction;
+    if (pose->intensity) lights[i].intensity *= *pose->intensity;
+  }
+  return lights;
+}
+
 float nearPlane(const scene::Scene& scene) { return std::max(1e-4f * scene.bounds.diagonal(), 1e-6f); }
 
 }  // namespace bounce::passes

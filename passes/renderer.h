@@ -10,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "engine/camera/camera_path.h"
 #include "engine/camera/camera_pose.h"
 #include "engine/image/image.h"
 #include "engine/render/gpu_scene.h"
@@ -107,6 +108,9 @@ camera::CameraPose initialCamera(const scene::Scene& scene);
 // The scene's lights, or - for a scene without any light or emitter - one directional
 // "sun" from above at 60 degrees, so that it renders at all (said on stderr).
 std::vector<scene::Light> initialLights(const scene::Scene& scene);
+// `base` with a camera path's light keyframes at time t applied (position, direction,
+// intensity multiplier; lights without keyframes unchanged); `base` when path is null.
+std::vector<scene::Light> lightsAt(const std::vector<scene::Light>& base, const camera::CameraPath* path, double t);
 // The near plane for a scene: a ten-thousandth of its bounds diagonal (ample with reverse-Z).
 float nearPlane(const scene::Scene& scene);
 

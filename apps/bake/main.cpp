@@ -9,7 +9,7 @@
 #include <system_error>
 
 #include "apps/bake/options.h"
-#include "apps/bake/progress_bar.h"
+#include "apps/common/progress_bar.h"
 #include "engine/bake/bake.h"
 #include "engine/bake/bake_file.h"
 #include "engine/error.h"
@@ -123,7 +123,7 @@ int run(const bakeapp::Options& o) {
   std::fflush(stdout);
 
   installSignalHandlers();
-  bakeapp::ProgressBar bar(stderr);
+  cli::ProgressBar bar(stderr);
   bake::Progress progress;
   progress.cancel = &g_cancel;
   progress.report = [&bar](const std::string& stage, double fraction) { bar.report(stage, fraction); };

@@ -1,5 +1,5 @@
 add_executable(bench main.cpp)
-target_link_libraries(bench PRIVATE bounce_passes bounce_engine)
+target_link_libraries(bench PRIVATE bounce_apps_common bounce_passes bounce_engine)
 execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
   OUTPUT_VARIABLE BOUNCE_GIT_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 if(NOT BOUNCE_GIT_VERSION)

@@ -16,6 +16,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/common/cli.h"
+#include "apps/common/progress_bar.h"
 #include "engine/bake/bake.h"
 #include "engine/error.h"
 #include "engine/profile/timing_stats.h"
@@ -70,11 +72,7 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 uint32_t positive(const std::string& flag, const std::string& v, uint32_t hi) {
-  char* end = nullptr;
-  const unsigned long x = std::strtoul(v.c_str(), &end, 10);
-  if (v.empty() || *end || x < 1 || x > hi)
-    throw Error(flag + " " + v + ": expected a number in 1.." + std::to_string(hi));
-  return uint32_t(x);
+  return cli::number<uint32_t>(flag, v, 1, hi);
 }
 
 Options parse(int argc, char** argv) {
@@ -199,16 +197,6 @@ json timingJson(const Timing& t) {
   return j;
 }
 
-void progressLine(const std::string& stage, double f) {
-  static std::string last;
-  static int lastPercent = -1;
-  const int percent = int(f * 100);
-  if (stage == last && percent == lastPercent) return;
-  last = stage, lastPercent = percent;
-  std::fprintf(stderr, "\r  %-14s %3d%%", stage.c_str(), percent);
-  if (percent == 100) std::fprintf(stderr, "\n");
-}
-
 int run(const Options& o) {
   const std::filesystem::path path = scenePath(o.scene);
   const scene::Scene source = scene::loadScene(path);
@@ -229,8 +217,9 @@ int run(const Options& o) {
   out["records"] = json::array();
   out["summary"] = json::array();
 
+  cli::ProgressBar bar(stderr);  // stages report from worker threads: the bar is thread-safe
   bake::Progress progress;
-  progress.report = progressLine;
+  progress.report = [&bar](const std::string& stage, double f) { bar.report(stage, f); };
   progress.cancel = &g_interrupted;
 
   for (uint32_t target : counts) {
@@ -248,6 +237,7 @@ int run(const Options& o) {
     t0 = seconds();
     b.formFactors = bake::computeFormFactors(render, b.patches, b.params.formFactors, progress, &b.formFactorStats);
     const double ffSeconds = seconds() - t0;
+    bar.finish();
     const uint32_t n = uint32_t(b.patches.size());
     std::printf("  %u patches (%.2f s), form factors %.2f s, %llu non-zeros, row sums %.4f..%.4f, reciprocity error %.4f\n",
                 n, patchSeconds, ffSeconds, (unsigned long long)b.formFactors.nonZeros(), b.formFactorStats.rowSumMin,
@@ -270,6 +260,7 @@ int run(const Options& o) {
       if (g_interrupted) throw bake::Cancelled();
       bake::TransportStats ts;
       std::vector<bake::DenseRGB> T = bake::transportMatrices(b.formFactors, albedo, {K}, o.jobs, progress, &ts);
+      bar.finish();
       for (bake::Compression c : {bake::Compression::Block16, bake::Compression::None}) {
         if (std::find(o.methods.begin(), o.methods.end(), "multibounce") == o.methods.end()) break;
         b.params.bounces = K;

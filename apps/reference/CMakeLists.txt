@@ -3,4 +3,4 @@
 # creates no Vulkan device.
 file(GLOB REFERENCE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(reference ${REFERENCE_SOURCES})
-target_link_libraries(reference PRIVATE bounce_passes bounce_engine)
+target_link_libraries(reference PRIVATE bounce_apps_common bounce_passes bounce_engine)

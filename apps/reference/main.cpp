@@ -41,20 +41,6 @@ double nowMs() {
   return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
 }
 
-// The camera path's light keyframes applied to the scene's lights (as walkthrough does).
-std::vector<scene::Light> lightsAt(const std::vector<scene::Light>& base, const camera::CameraPath* path, double t) {
-  std::vector<scene::Light> lights = base;
-  if (!path) return lights;
-  for (uint32_t i = 0; i < lights.size(); ++i) {
-    const auto pose = path->evaluateLight(i, t);
-    if (!pose) continue;
-    if (pose->position) lights[i].position = *pose->position;
-    if (pose->direction) lights[i].direction = *pose->direction;
-    if (pose->intensity) lights[i].intensity *= *pose->intensity;
-  }
-  return lights;
-}
-
 std::string duration(double seconds) {
   char buf[32];
   if (!std::isfinite(seconds)) return "?";
@@ -115,7 +101,7 @@ int run(const reference::Options& o) {
   if (path) {
     frame = o.frame.value_or(o.frames - 1);
     pose = path->evaluateAtFrame(frame, o.frames);
-    lights = lightsAt(lights, path.get(), path->timeAtFrame(frame, o.frames));
+    lights = passes::lightsAt(lights, path.get(), path->timeAtFrame(frame, o.frames));
   }
 
   const double buildStart = nowMs();

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "apps/common/progress_bar.h"
 #include "apps/walkthrough/options.h"
 #include "engine/bake/bake.h"
 #include "engine/camera/camera_path_file.h"
@@ -31,22 +32,6 @@ void onSignal(int) { g_interrupted = true; }
 
 int g_lightStep = 0;  // window keys L / Shift+L
 
-// The bake's progress on stderr (one line, redrawn), cancelled by Ctrl-C.
-bake::Progress bakeProgress() {
-  bake::Progress p;
-  p.cancel = &g_interrupted;
-  p.report = [](const std::string& stage, double f) {
-    static std::string last;
-    static int lastPercent = -1;
-    const int percent = int(f * 100.0);
-    if (stage == last && percent == lastPercent) return;
-    last = stage;
-    lastPercent = percent;
-    std::fprintf(stderr, "\rbake: %-14s %3d%%", stage.c_str(), percent);
-  };
-  return p;
-}
-
 // The lights moved `step` steps (window keys): point, spot and area lights along x by 5 % of
 // the scene's diagonal per step, directional lights turned 10 degrees about the vertical.
 std::vector<scene::Light> movedLights(std::vector<scene::Light> lights, int step, const scene::Bounds& bounds) {
@@ -64,20 +49,6 @@ std::vector<scene::Light> movedLights(std::vector<scene::Light> lights, int step
 double nowMs() {
   using namespace std::chrono;
   return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
-}
-
-// Applies the camera path's light keyframes (position, direction, intensity multiplier).
-std::vector<scene::Light> lightsAt(const std::vector<scene::Light>& base, const camera::CameraPath* path, double t) {
-  std::vector<scene::Light> lights = base;
-  if (!path) return lights;
-  for (uint32_t i = 0; i < lights.size(); ++i) {
-    const auto pose = path->evaluateLight(i, t);
-    if (!pose) continue;
-    if (pose->position) lights[i].position = *pose->position;
-    if (pose->direction) lights[i].direction = *pose->direction;
-    if (pose->intensity) lights[i].intensity *= *pose->intensity;
-  }
-  return lights;
 }
 
 void recordProfile(profile::Profiler& profiler, uint64_t frame, double cpuStart,
@@ -142,8 +113,12 @@ int run(const walkthrough::Options& o) {
     const std::filesystem::path file =
         o.bakeFile.empty() ? std::filesystem::path("bake") / (scenePath.stem().string() + ".bounce-bake") : o.bakeFile;
     const double bakeStart = nowMs();
-    baked = bake::loadOrBake(file, scene, bp, &renderScene, bakeProgress(), nullptr, o.rebake);
-    std::fprintf(stderr, "\n");
+    cli::ProgressBar bar(stderr);
+    bake::Progress progress;
+    progress.cancel = &g_interrupted;
+    progress.report = [&bar](const std::string& stage, double f) { bar.report(stage, f); };
+    baked = bake::loadOrBake(file, scene, bp, &renderScene, progress, nullptr, o.rebake);
+    bar.finish();
     std::printf("gi: %zu patches, %s, %.0f ms to load or bake\n", baked->patches.size(),
                 o.gi == "iterative" ? ("iterative, " + std::to_string(o.iterativeBounces) + " bounces per frame").c_str()
                                     : ("multi-bounce matrix, " + bake::bouncesName(bp.bounces) + " bounces, " +
@@ -167,7 +142,7 @@ int run(const walkthrough::Options& o) {
     for (; frame < frames && !g_interrupted; ++frame) {
       const double t = path ? path->timeAtFrame(frame, frames) : 0.0;
       if (path) params.camera = path->evaluateAtFrame(frame, frames);
-      params.lights = lightsAt(baseLights, path.get(), t);
+      params.lights = passes::lightsAt(baseLights, path.get(), t);
       const double cpuStart = nowMs();
       images = renderer.renderOffscreen(params, {width, height}, /*readHdr=*/frame + 1 == frames);
       recordProfile(profiler, frame, cpuStart, renderer.timings());
@@ -214,7 +189,7 @@ int run(const walkthrough::Options& o) {
       if (path) {
         const uint64_t count = o.frames.value_or(600);
         params.camera = path->evaluateAtFrame(frame % count, count);
-        params.lights = lightsAt(baseLights, path.get(), path->timeAtFrame(frame % count, count));
+        params.lights = passes::lightsAt(baseLights, path.get(), path->timeAtFrame(frame % count, count));
       } else {
         GLFWwindow* w = window->handle();
         camera::FlyInput in;

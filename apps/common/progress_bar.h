@@ -1,13 +1,13 @@
 #pragma once
-// The bake's progress on a stream (stderr): on a terminal one line per stage, redrawn in
-// place at most 10 times a second - stage, bar, percent, elapsed time; otherwise (a log
-// file, a pipe) plain lines at each tenth of a stage.
+// Progress of long work (bakes, benchmarks) on a stream (stderr): on a terminal one line per
+// stage, redrawn in place at most 10 times a second - stage, bar, percent, elapsed time;
+// otherwise (a log file, a pipe) plain lines at each tenth of a stage.
 #include <chrono>
 #include <cstdio>
 #include <mutex>
 #include <string>
 
-namespace bounce::bakeapp {
+namespace bounce::cli {
 
 class ProgressBar {
  public:
@@ -31,4 +31,4 @@ class ProgressBar {
   Clock::time_point start_, stageStart_, lastDraw_;
 };
 
-}  // namespace bounce::bakeapp
+}  // namespace bounce::cli

@@ -1,11 +1,11 @@
-#include "apps/bake/progress_bar.h"
+#include "apps/common/progress_bar.h"
 
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 
-namespace bounce::bakeapp {
+namespace bounce::cli {
 namespace {
 
 double seconds(std::chrono::steady_clock::duration d) { return std::chrono::duration<double>(d).count(); }
@@ -70,4 +70,4 @@ void ProgressBar::finish() {
   std::fflush(out_);
 }
 
-}  // namespace bounce::bakeapp
+}  // namespace bounce::cli
