@@ -66,7 +66,8 @@ if(TARGET bake)
   set_tests_properties(app.bake PROPERTIES LABELS app TIMEOUT 300)
 endif()
 
-# The GI benchmark on a tiny bake: records with every field the README and the targets use.
+# The accuracy-vs-time sweep on a tiny bake and reference: records with every field the README
+# and the targets use, CSV, HTML report, reference cache.
 if(TARGET bench)
   add_test(NAME app.bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/bench.sh $<TARGET_FILE:bench>
     ${CMAKE_BINARY_DIR}/test-app/bench)

@@ -1,4 +1,4 @@
-add_executable(bench main.cpp)
+add_executable(bench main.cpp options.cpp reference_cache.cpp accuracy.cpp report.cpp)
 target_link_libraries(bench PRIVATE bounce_apps_common bounce_passes bounce_engine)
 execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
   OUTPUT_VARIABLE BOUNCE_GIT_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)

@@ -1,9 +1,12 @@
-// bench: measures bounce's GI methods on one scene and writes benchmark records
-// (../shared/design/bench-records.md): bake time per stage, GPU time per frame of the GI
-// passes for the multi-bounce matrix (K = 1, 2, 3, 5, 8, inf; compressed and dense) and for
-// the classic iterative gather (K products with F per frame), GPU memory, matrix bytes, and
-// the error of the compressed matrix against the uncompressed one. All configurations of a
-// run share one device, one scene and one set of patches, so their ratios are comparable.
+// bench: the accuracy-vs-time sweep of bounce's GI methods (issue 3's benchmark, issue 4's
+// sweep). For each scene, each patch count and rays-per-patch, each method and its knobs
+// (bounces K, compression) it records (../shared/design/bench-records.md): the GPU time per
+// frame of the GI passes and of the whole frame, each pass, GI memory, bake time per stage,
+// the compressed matrix's error against the uncompressed one, and - against a path-traced
+// reference cached on disk - SSIM, PSNR and relative MSE of the full and the indirect-only
+// image. It writes JSON, CSV and (with --report) an HTML report. All configurations of one
+// scene share one device, one reference and one set of patches per count, so their ratios
+// are comparable.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -16,15 +19,21 @@
 
 #include <nlohmann/json.hpp>
 
-#include "apps/common/cli.h"
+#include "apps/bench/accuracy.h"
+#include "apps/bench/options.h"
+#include "apps/bench/reference_cache.h"
+#include "apps/bench/report.h"
 #include "apps/common/progress_bar.h"
 #include "engine/bake/bake.h"
 #include "engine/error.h"
+#include "engine/image/image_io.h"
+#include "engine/metrics/metrics.h"
 #include "engine/profile/timing_stats.h"
 #include "engine/vk/context.h"
 #include "passes/renderer.h"
 
 using namespace bounce;
+using namespace bounce::bench;
 using json = nlohmann::json;
 
 namespace {
@@ -34,86 +43,6 @@ std::atomic<bool> g_interrupted{false};
 double seconds() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
-
-struct Options {
-  std::string scene = "cornell-box";
-  std::vector<std::string> methods = {"multibounce", "iterative"};
-  std::vector<uint32_t> patches;  // default per scene
-  std::vector<int> bounces = {1, 2, 3, 5, 8, bake::kInfiniteBounces};
-  uint32_t rays = 1024;
-  uint32_t frames = 9;
-  uint32_t width = 0, height = 0;
-  bool quick = false;
-  std::string jsonPath;
-  unsigned jobs = 0;
-};
-
-const char* kUsage = R"(bench - GI cost, memory and accuracy of bounce's methods on one scene
-
-usage: bench [--scene cornell-box|sponza|PATH] [--methods multibounce,iterative]
-             [--patches N,N,...] [--rays N] [--frames N] [--size WxH] [--jobs N] [--quick]
-             --json FILE
-  --scene     the built-in Cornell Box (default), Crytek Sponza from ../shared, or a glTF file
-  --patches   target patch counts (default: Cornell 1024,4096; Sponza 4096,8192; others 2048)
-  --quick     one patch count (the first), bounces 1,3,8,inf, 5 frames: a few minutes on 2 cores
-)";
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (start <= s.size()) {
-    const size_t comma = s.find(',', start);
-    out.push_back(s.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-uint32_t positive(const std::string& flag, const std::string& v, uint32_t hi) {
-  return cli::number<uint32_t>(flag, v, 1, hi);
-}
-
-Options parse(int argc, char** argv) {
-  Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw Error(a + ": missing value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::printf("%s", kUsage);
-      std::exit(0);
-    } else if (a == "--scene") o.scene = value();
-    else if (a == "--methods") {
-      o.methods = split(value());
-      for (const std::string& m : o.methods)
-        if (m != "multibounce" && m != "iterative")
-          throw Error("--methods: unknown method '" + m + "' (this build has multibounce, iterative)");
-    } else if (a == "--patches") {
-      o.patches.clear();
-      for (const std::string& p : split(value())) o.patches.push_back(positive(a, p, 100000));
-    } else if (a == "--rays") o.rays = positive(a, value(), 1u << 20);
-    else if (a == "--frames") o.frames = positive(a, value(), 10000);
-    else if (a == "--jobs") o.jobs = positive(a, value(), 1024);
-    else if (a == "--size") {
-      const std::string v = value();
-      const size_t x = v.find('x');
-      if (x == std::string::npos) throw Error("--size " + v + ": expected WxH");
-      o.width = positive(a, v.substr(0, x), 16384);
-      o.height = positive(a, v.substr(x + 1), 16384);
-    } else if (a == "--quick") o.quick = true;
-    else if (a == "--json") o.jsonPath = value();
-    else throw Error("unknown option " + a + " (see --help)");
-  }
-  if (o.jsonPath.empty()) throw Error("--json FILE is required");
-  if (o.quick) {
-    o.bounces = {1, 3, 8, bake::kInfiniteBounces};
-    o.frames = std::min<uint32_t>(o.frames, 5);
-  }
-  return o;
 }
 
 std::filesystem::path scenePath(const std::string& name) {
@@ -151,6 +80,13 @@ std::string cpuName() {
   return "unknown (" + std::to_string(std::thread::hardware_concurrency()) + " threads)";
 }
 
+// A file-name-safe form of a label.
+std::string slug(std::string s) {
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '-';
+  return s;
+}
+
 struct Timing {
   double giMs = 0, frameMs = 0;
   std::map<std::string, double> passMs;
@@ -163,6 +99,7 @@ Timing measure(passes::Renderer& r, const passes::FrameParams& base, VkExtent2D 
   std::vector<profile::FrameTiming> recorded;
   for (uint32_t f = 0; f < frames + 2; ++f) {
     r.renderOffscreen(p, extent, false);
+    if (g_interrupted) throw bake::Cancelled();
     if (f < 2) continue;
     profile::FrameTiming t;
     t.frameIndex = f;
@@ -173,7 +110,6 @@ Timing measure(passes::Renderer& r, const passes::FrameParams& base, VkExtent2D 
     }
     t.gpuMs = end;
     recorded.push_back(t);
-    if (g_interrupted) throw bake::Cancelled();
   }
   Timing out;
   std::vector<double> gi;
@@ -197,16 +133,245 @@ json timingJson(const Timing& t) {
   return j;
 }
 
-int run(const Options& o) {
-  const std::filesystem::path path = scenePath(o.scene);
-  const scene::Scene source = scene::loadScene(path);
-  const bool cornell = o.scene == "cornell-box", sponza = o.scene == "sponza";
-  std::vector<uint32_t> counts = o.patches;
-  if (counts.empty()) counts = cornell ? std::vector<uint32_t>{1024, 4096} : sponza ? std::vector<uint32_t>{4096, 8192}
-                                                                                    : std::vector<uint32_t>{2048};
-  if (o.quick) counts.resize(1);
-  const VkExtent2D extent{o.width ? o.width : (cornell ? 512u : 1280u), o.height ? o.height : (cornell ? 512u : 720u)};
+// Everything the sweep of one scene shares.
+struct SceneRun {
+  const Options& o;
+  std::string label;  // the record's "scene"
+  scene::Scene source;
+  VkExtent2D extent{};
+  passes::FrameParams frame;
+  const colour::DisplayTransform display{"Standard"};
+  bool accuracy = false;
+  FrameSet reference;
+  std::filesystem::path imageDir;  // report/<scene>/ when a report is written
+};
 
+void savePng(const std::filesystem::path& p, const image::ImageRGBA8& img) {
+  std::filesystem::create_directories(p.parent_path());
+  image::writePng(p, img);
+}
+
+// Accuracy fields (and, with a report, the images) of the renderer's current frame.
+void addAccuracy(SceneRun& s, passes::Renderer& r, const FrameSet& direct, json& rec) {
+  if (!s.accuracy) return;
+  FrameSet ours;
+  ours.full = r.renderOffscreen(s.frame, s.extent, true).hdr;
+  ours.direct = direct.direct;
+  ours.indirect = indirectOf(ours.full, ours.direct);
+  rec.update(accuracyFields(ours, s.reference, s.display));
+  if (s.imageDir.empty()) return;
+  const std::string id = slug(recordLabel(rec));
+  const std::string dir = s.imageDir.filename().string();
+  savePng(s.imageDir / (id + ".png"), displayImage(ours.full, s.display));
+  savePng(s.imageDir / (id + "_indirect.png"), displayImage(ours.indirect, s.display));
+  savePng(s.imageDir / (id + "_error.png"), metrics::relativeErrorImage(ours.full, s.reference.full, 0.5));
+  savePng(s.imageDir / (id + "_error_indirect.png"),
+           metrics::relativeErrorImage(ours.indirect, s.reference.indirect, 0.5));
+  rec["images"] = {{"full", dir + "/" + id + ".png"}, {"indirect", dir + "/" + id + "_indirect.png"},
+                   {"error", dir + "/" + id + "_error.png"}, {"error_indirect", dir + "/" + id + "_error_indirect.png"}};
+}
+
+// Marks the Pareto front and writes JSON, CSV and the report: after every patch count, so an
+// interrupted sweep keeps what it measured.
+void save(const Options& o, json& out) {
+  markPareto(out);
+  {
+    std::ofstream f(o.jsonPath);
+    if (!f) throw Error(o.jsonPath + ": cannot write");
+    f << out.dump(2) << "\n";
+  }
+  writeCsv(o.csvPath, out);
+  if (!o.reportDir.empty()) writeHtml(o.reportDir, out);
+}
+
+void sweepScene(const vk::Context& ctx, const Options& o, const std::string& name, json& out,
+                cli::ProgressBar& bar, const bake::Progress& progress) {
+  const std::filesystem::path path = scenePath(name);
+  const bool cornell = name == "cornell-box", sponza = name == "sponza";
+  SceneRun s{o, cornell ? "cornell-box" : sponza ? "sponza" : path.string(), scene::loadScene(path)};
+  s.extent = {o.width ? o.width : (cornell ? 512u : 1280u), o.height ? o.height : (cornell ? 512u : 720u)};
+  s.frame.camera = passes::initialCamera(s.source);
+  s.frame.lights = passes::initialLights(s.source);
+  s.accuracy = o.accuracy;
+  if (!o.reportDir.empty()) s.imageDir = std::filesystem::path(o.reportDir) / slug(s.label);
+
+  if (s.accuracy) {
+    ReferenceRequest req{&s.source, s.frame.camera, s.frame.lights};
+    req.settings.width = s.extent.width;
+    req.settings.height = s.extent.height;
+    req.settings.spp = referenceSpp(o, name);
+    req.settings.jobs = o.jobs;
+    std::string log;
+    const pathtrace::ProgressFn ptProgress = [&bar](const pathtrace::PathTraceProgress& p) {
+      bar.report("reference", double(p.samplesDone) / p.samplesTotal);
+    };
+    const ReferenceImages ref = loadOrRenderReference(o.referenceCache, req, ptProgress, &g_interrupted, &log);
+    bar.finish();
+    std::printf("%s: reference %s\n", s.label.c_str(), log.c_str());
+    s.reference = {ref.full, ref.direct, ref.indirect};
+    json rj = {{"spp", ref.spp}, {"width", s.extent.width}, {"height", s.extent.height}, {"cached", ref.cached},
+               {"render_s", ref.seconds}, {"cache", ref.dir.string()}};
+    if (!s.imageDir.empty()) {
+      const std::string dir = s.imageDir.filename().string();
+      savePng(s.imageDir / "reference.png", displayImage(ref.full, s.display));
+      savePng(s.imageDir / "reference_indirect.png", displayImage(ref.indirect, s.display));
+      savePng(s.imageDir / "reference_direct.png", displayImage(ref.direct, s.display));
+      rj["images"] = {{"full", dir + "/reference.png"}, {"indirect", dir + "/reference_indirect.png"},
+                      {"direct", dir + "/reference_direct.png"}};
+    }
+    out["references"][s.label] = rj;
+  }
+
+  const uint64_t sceneHash = scene::hashScene(s.source);
+  for (uint32_t target : patchTargets(o, name)) {
+    std::printf("%s: %u patches target\n", s.label.c_str(), target);
+    double t0 = seconds();
+    const float size = bake::patchSizeForCount(s.source, target);
+    const scene::Scene render = bake::refineScene(s.source, size, progress);
+    bake::PatchOptions patchOptions;
+    patchOptions.targetCount = target;
+    const bake::PatchSet patches = bake::buildPatches(render, size, patchOptions, progress);
+    const double patchSeconds = seconds() - t0;
+    const uint32_t n = uint32_t(patches.size());
+    std::vector<glm::vec3> albedo;
+    for (const bake::Patch& p : patches.patches) albedo.push_back(p.albedo);
+
+    // The engine's direct-only frame of this render mesh (no bake: no GI), shared by every
+    // configuration's indirect-only image.
+    FrameSet direct;
+    if (s.accuracy) {
+      passes::Renderer plain(ctx, render);
+      passes::FrameParams f = s.frame;
+      f.indirect = false;
+      direct.direct = plain.renderOffscreen(f, s.extent, true).hdr;
+    }
+
+    for (uint32_t rays : o.rays) {
+      bake::Bake b;
+      b.params.patches = patchOptions;
+      b.params.formFactors.raysPerPatch = rays;
+      b.params.formFactors.jobs = o.jobs;
+      b.sceneHash = sceneHash;
+      b.patches = patches;
+      t0 = seconds();
+      b.formFactors = bake::computeFormFactors(render, b.patches, b.params.formFactors, progress, &b.formFactorStats);
+      const double ffSeconds = seconds() - t0;
+      bar.finish();
+      std::printf("  %u patches (%.2f s), %u rays: form factors %.2f s, %llu non-zeros, row sums %.4f..%.4f, "
+                  "reciprocity error %.4f\n",
+                  n, patchSeconds, rays, ffSeconds, (unsigned long long)b.formFactors.nonZeros(),
+                  b.formFactorStats.rowSumMin, b.formFactorStats.rowSumMax, b.formFactorStats.reciprocityError);
+
+      json base;
+      base["scene"] = s.label;
+      base["resolution"] = {s.extent.width, s.extent.height};
+      base["frames"] = o.frames;
+      std::vector<glm::vec3> b0;  // the scene's primary radiosity, from the first GPU run
+      std::map<int, double> mbMs, iterMs;
+      double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0;
+      for (int K : o.bounces) {
+        if (g_interrupted) throw bake::Cancelled();
+        bake::TransportStats ts;
+        std::vector<bake::DenseRGB> T = bake::transportMatrices(b.formFactors, albedo, {K}, o.jobs, progress, &ts);
+        bar.finish();
+        for (bake::Compression c : o.compressions) {
+          if (!wants(o, "multibounce")) break;
+          b.params.bounces = K;
+          b.params.compression = c;
+          double compressSeconds = 0;
+          if (c != bake::Compression::None) {
+            t0 = seconds();
+            b.matrix = bake::compressMatrix(T[0], c == bake::Compression::Block8 ? 8 : 16, o.jobs);
+            compressSeconds = seconds() - t0;
+            b.dense = {};
+          } else {
+            b.dense = T[0];
+            b.matrix = {};
+          }
+          passes::Renderer r(ctx, render, {}, &b);
+          if (b0.empty()) {
+            r.renderOffscreen(s.frame, s.extent, false);
+            b0 = r.radiosity()->readPrimary();
+            measure(r, s.frame, s.extent, o.frames);  // warm-up (shader compilation, caches), not recorded
+          }
+          const Timing t = measure(r, s.frame, s.extent, o.frames);
+          json rec = base;
+          rec["method"] = "multibounce";
+          rec["params"] = {{"patches", n}, {"target_patches", target}, {"rays_per_patch", rays},
+                           {"bounces", K < 0 ? json("inf") : json(K)}, {"compression", bake::compressionName(c)}};
+          rec.update(timingJson(t));
+          rec["gi_bytes"] = r.radiosity()->bytes();
+          rec["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}, {"transport", ts.seconds}};
+          rec["matrix_bytes_dense_rgb_fp32"] = T[0].bytes();
+          if (c != bake::Compression::None) {
+            rec["bake_s"]["compression"] = compressSeconds;
+            std::mt19937 rng(7);
+            std::uniform_real_distribution<float> u(0.0f, 1.0f);
+            std::vector<glm::vec3> random(n);
+            for (glm::vec3& v : random) v = {u(rng), u(rng), u(rng)};
+            const bake::CompressionError e = bake::measureCompressionError(b.matrix, T[0], {b0, random});
+            rec["rel_error_mean"] = e.mean;
+            rec["rel_error_max"] = e.max;
+            rec["rel_error_energy"] = e.energy;  // sum |error| / sum |exact| over patches
+            rec["matrix_bytes"] = b.matrix.bytes();
+            if (K == bake::kInfiniteBounces && c == bake::Compression::Block16) {
+              denseBytes = double(T[0].bytes()), compressedBytes = double(b.matrix.bytes());
+              errMean = e.mean, errMax = e.max, errEnergy = e.energy;
+            }
+            if (c == bake::Compression::Block16) mbMs[K] = t.giMs;
+          } else {
+            rec["matrix_bytes"] = T[0].bytes();
+          }
+          addAccuracy(s, r, direct, rec);
+          std::printf("  multibounce K=%-3s %-7s gi %7.3f ms  frame %7.3f ms", bake::bouncesName(K).c_str(),
+                      bake::compressionName(c).c_str(), t.giMs, t.frameMs);
+          if (rec.contains("ssim"))
+            std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());
+          std::printf("\n");
+          out["records"].push_back(rec);
+        }
+        if (K > 0 && wants(o, "iterative")) {
+          passes::RendererSettings settings;
+          settings.gi.method = passes::GiMethod::Iterative;
+          settings.gi.iterativeBounces = K;
+          passes::Renderer r(ctx, render, settings, &b);
+          const Timing t = measure(r, s.frame, s.extent, o.frames);
+          json rec = base;
+          rec["method"] = "iterative";
+          rec["params"] = {{"patches", n}, {"target_patches", target}, {"rays_per_patch", rays}, {"bounces", K}};
+          rec.update(timingJson(t));
+          rec["gi_bytes"] = r.radiosity()->bytes();
+          rec["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}};
+          addAccuracy(s, r, direct, rec);
+          iterMs[K] = t.giMs;
+          std::printf("  iterative   K=%-3d         gi %7.3f ms  frame %7.3f ms", K, t.giMs, t.frameMs);
+          if (rec.contains("ssim"))
+            std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());
+          std::printf("\n");
+          out["records"].push_back(rec);
+        }
+      }
+      json sum;
+      sum["scene"] = s.label;
+      sum["patches"] = n;
+      sum["rays_per_patch"] = rays;
+      if (mbMs.count(1) && mbMs.count(8)) sum["multibounce_k8_over_k1"] = mbMs[8] / mbMs[1];
+      if (mbMs.count(2) && mbMs.count(8)) sum["multibounce_k8_over_k2"] = mbMs[8] / mbMs[2];
+      if (mbMs.count(3) && iterMs.count(3)) sum["iterative_k3_over_multibounce_k3"] = iterMs[3] / mbMs[3];
+      if (compressedBytes > 0) {
+        sum["compression_ratio_inf"] = denseBytes / compressedBytes;
+        sum["compressed_rel_error_mean_inf"] = errMean;
+        sum["compressed_rel_error_max_inf"] = errMax;
+        sum["compressed_rel_error_energy_inf"] = errEnergy;
+      }
+      std::printf("  summary: %s\n", sum.dump().c_str());
+      out["summary"].push_back(sum);
+      save(o, out);
+    }
+  }
+}
+
+int run(const Options& o) {
   vk::ContextOptions copts;
   vk::Context ctx(copts);
   std::printf("device: %s\n", ctx.deviceDescription().c_str());
@@ -216,139 +381,17 @@ int run(const Options& o) {
   out["cpu"] = cpuName();
   out["records"] = json::array();
   out["summary"] = json::array();
+  out["references"] = json::object();
 
   cli::ProgressBar bar(stderr);  // stages report from worker threads: the bar is thread-safe
   bake::Progress progress;
   progress.report = [&bar](const std::string& stage, double f) { bar.report(stage, f); };
   progress.cancel = &g_interrupted;
-
-  for (uint32_t target : counts) {
-    std::printf("%s: %u patches target\n", o.scene.c_str(), target);
-    bake::Bake b;
-    b.params.patches.targetCount = target;
-    b.params.formFactors.raysPerPatch = o.rays;
-    b.params.formFactors.jobs = o.jobs;
-    b.sceneHash = scene::hashScene(source);
-    double t0 = seconds();
-    const float size = bake::patchSizeForCount(source, target);
-    const scene::Scene render = bake::refineScene(source, size, progress);
-    b.patches = bake::buildPatches(render, size, b.params.patches, progress);
-    const double patchSeconds = seconds() - t0;
-    t0 = seconds();
-    b.formFactors = bake::computeFormFactors(render, b.patches, b.params.formFactors, progress, &b.formFactorStats);
-    const double ffSeconds = seconds() - t0;
-    bar.finish();
-    const uint32_t n = uint32_t(b.patches.size());
-    std::printf("  %u patches (%.2f s), form factors %.2f s, %llu non-zeros, row sums %.4f..%.4f, reciprocity error %.4f\n",
-                n, patchSeconds, ffSeconds, (unsigned long long)b.formFactors.nonZeros(), b.formFactorStats.rowSumMin,
-                b.formFactorStats.rowSumMax, b.formFactorStats.reciprocityError);
-    std::vector<glm::vec3> albedo;
-    for (const bake::Patch& p : b.patches.patches) albedo.push_back(p.albedo);
-
-    passes::FrameParams frame;
-    frame.camera = passes::initialCamera(source);
-    frame.lights = passes::initialLights(source);
-    json base;
-    base["scene"] = cornell ? "cornell-box" : sponza ? "sponza" : path.string();
-    base["resolution"] = {extent.width, extent.height};
-    base["frames"] = o.frames;
-
-    std::vector<glm::vec3> b0;  // the scene's primary radiosity, from the first GPU run
-    std::map<int, double> mbMs, iterMs;
-    double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0;
-    for (int K : o.bounces) {
-      if (g_interrupted) throw bake::Cancelled();
-      bake::TransportStats ts;
-      std::vector<bake::DenseRGB> T = bake::transportMatrices(b.formFactors, albedo, {K}, o.jobs, progress, &ts);
-      bar.finish();
-      for (bake::Compression c : {bake::Compression::Block16, bake::Compression::None}) {
-        if (std::find(o.methods.begin(), o.methods.end(), "multibounce") == o.methods.end()) break;
-        b.params.bounces = K;
-        b.params.compression = c;
-        double compressSeconds = 0;
-        if (c != bake::Compression::None) {
-          t0 = seconds();
-          b.matrix = bake::compressMatrix(T[0], 16, o.jobs);
-          compressSeconds = seconds() - t0;
-          b.dense = {};
-        } else {
-          b.dense = T[0];
-          b.matrix = {};
-        }
-        passes::Renderer r(ctx, render, {}, &b);
-        if (b0.empty()) {
-          r.renderOffscreen(frame, extent, false);
-          b0 = r.radiosity()->readPrimary();
-          measure(r, frame, extent, o.frames);  // warm-up (shader compilation, caches), not recorded
-        }
-        const Timing t = measure(r, frame, extent, o.frames);
-        json rec = base;
-        rec["method"] = "multibounce";
-        rec["params"] = {{"patches", n}, {"target_patches", target}, {"rays_per_patch", o.rays},
-                         {"bounces", K < 0 ? json("inf") : json(K)}, {"compression", bake::compressionName(c)}};
-        rec.update(timingJson(t));
-        rec["gi_bytes"] = r.radiosity()->bytes();
-        rec["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}, {"transport", ts.seconds}};
-        rec["matrix_bytes_dense_rgb_fp32"] = T[0].bytes();
-        if (c != bake::Compression::None) {
-          rec["bake_s"]["compression"] = compressSeconds;
-          std::mt19937 rng(7);
-          std::uniform_real_distribution<float> u(0.0f, 1.0f);
-          std::vector<glm::vec3> random(n);
-          for (glm::vec3& v : random) v = {u(rng), u(rng), u(rng)};
-          const bake::CompressionError e = bake::measureCompressionError(b.matrix, T[0], {b0, random});
-          rec["rel_error_mean"] = e.mean;
-          rec["rel_error_max"] = e.max;
-          rec["rel_error_energy"] = e.energy;  // sum |error| / sum |exact| over patches
-          rec["matrix_bytes"] = b.matrix.bytes();
-          if (K == bake::kInfiniteBounces) {
-            denseBytes = double(T[0].bytes()), compressedBytes = double(b.matrix.bytes());
-            errMean = e.mean, errMax = e.max, errEnergy = e.energy;
-          }
-          mbMs[K] = t.giMs;
-        } else {
-          rec["matrix_bytes"] = T[0].bytes();
-        }
-        std::printf("  multibounce K=%s %-7s gi %.3f ms  frame %.3f ms\n", bake::bouncesName(K).c_str(),
-                    bake::compressionName(c).c_str(), t.giMs, t.frameMs);
-        out["records"].push_back(rec);
-      }
-      if (K > 0 && std::find(o.methods.begin(), o.methods.end(), "iterative") != o.methods.end()) {
-        passes::RendererSettings settings;
-        settings.gi.method = passes::GiMethod::Iterative;
-        settings.gi.iterativeBounces = K;
-        passes::Renderer r(ctx, render, settings, &b);
-        const Timing t = measure(r, frame, extent, o.frames);
-        json rec = base;
-        rec["method"] = "iterative";
-        rec["params"] = {{"patches", n}, {"target_patches", target}, {"rays_per_patch", o.rays}, {"bounces", K}};
-        rec.update(timingJson(t));
-        rec["gi_bytes"] = r.radiosity()->bytes();
-        rec["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}};
-        iterMs[K] = t.giMs;
-        std::printf("  iterative   K=%d          gi %.3f ms  frame %.3f ms\n", K, t.giMs, t.frameMs);
-        out["records"].push_back(rec);
-      }
-    }
-    json s;
-    s["scene"] = base["scene"];
-    s["patches"] = n;
-    if (mbMs.count(1) && mbMs.count(8)) s["multibounce_k8_over_k1"] = mbMs[8] / mbMs[1];
-    if (mbMs.count(2) && mbMs.count(8)) s["multibounce_k8_over_k2"] = mbMs[8] / mbMs[2];
-    if (mbMs.count(3) && iterMs.count(3)) s["iterative_k3_over_multibounce_k3"] = iterMs[3] / mbMs[3];
-    if (compressedBytes > 0) {
-      s["compression_ratio_inf"] = denseBytes / compressedBytes;
-      s["compressed_rel_error_mean_inf"] = errMean;
-      s["compressed_rel_error_max_inf"] = errMax;
-      s["compressed_rel_error_energy_inf"] = errEnergy;
-    }
-    std::printf("  summary: %s\n", s.dump().c_str());
-    out["summary"].push_back(s);
-    std::ofstream f(o.jsonPath);  // rewritten after each patch count: an interrupted run keeps what it measured
-    if (!f) throw Error(o.jsonPath + ": cannot write");
-    f << out.dump(2) << "\n";
-  }
-  std::printf("wrote %s\n", o.jsonPath.c_str());
+  for (const std::string& name : o.scenes) sweepScene(ctx, o, name, out, bar, progress);
+  save(o, out);
+  std::printf("wrote %s and %s", o.jsonPath.c_str(), o.csvPath.c_str());
+  if (!o.reportDir.empty()) std::printf(" and %s/index.html", o.reportDir.c_str());
+  std::printf("\n");
   return 0;
 }
 
@@ -356,8 +399,13 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   std::signal(SIGINT, [](int) { g_interrupted = true; });
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
+    std::printf("%s", usage());
+    return 0;
+  }
   try {
-    return run(parse(argc, argv));
+    return run(parseOptions(args));
   } catch (const bake::Cancelled&) {
     std::fprintf(stderr, "\nbench: interrupted (records measured so far are in the JSON file)\n");
     return 130;

@@ -1,26 +1,70 @@
 #!/usr/bin/env bash
-# The GI benchmark end to end on a tiny Cornell bake: it must exit 0 and write benchmark
-# records (../shared/design/bench-records.md) for both methods with the fields the README's
-# tables and the targets use; bad input must fail with a message.
+# The accuracy-vs-time sweep end to end on a tiny Cornell bake and a tiny reference: it must
+# exit 0 and write benchmark records (../shared/design/bench-records.md) for both methods
+# with the fields the README's tables and the targets use, the CSV, the HTML report with its
+# images, and a reference cache that the second run loads instead of rendering; bad input
+# (and a damaged cache) must be reported.
 set -euo pipefail
 bench=$1 out=$2
 rm -rf "$out"; mkdir -p "$out"
-"$bench" --scene cornell-box --quick --patches 200 --rays 128 --frames 2 --size 64x64 \
-  --json "$out/bench.json" | tee "$out/log.txt"
+tiny=(--scene cornell-box --quick --patches 200 --rays 128 --frames 2 --size 64x64 --reference-spp 8
+      --reference-cache "$out/cache")
+"$bench" "${tiny[@]}" --json "$out/bench.json" --report "$out/report" | tee "$out/log.txt"
+grep -q "not cached; rendered 8 spp" "$out/log.txt"
 json="$out/bench.json"
 test -s "$json"
 for key in '"bounce_version"' '"device"' '"cpu"' '"records"' '"summary"' '"method": "multibounce"' \
     '"method": "iterative"' '"gi_ms"' '"frame_ms"' '"pass_ms"' '"gi bounce 3"' '"gi_bytes"' '"bake_s"' \
     '"rel_error_mean"' '"rel_error_energy"' '"compression_ratio_inf"' '"iterative_k3_over_multibounce_k3"' \
-    '"bounces": "inf"'; do
+    '"bounces": "inf"' '"ssim"' '"ssim_indirect"' '"psnr"' '"rel_mse"' '"ssim_direct"' '"pareto": true' \
+    '"references"'; do
   grep -q "$key" "$json" || { echo "bench.json lacks $key"; exit 1; }
 done
+# Every SSIM is a number in (0, 1]: a harness that stopped comparing would write 1 or nothing.
+python3 - "$json" <<'PY'
+import json, sys
+doc = json.load(open(sys.argv[1]))
+recs = doc["records"]
+assert len(recs) == 11, len(recs)   # K 1,3,8,inf x (block16, none) + iterative K 1,3,8
+for r in recs:
+    for k in ("ssim", "ssim_indirect", "ssim_linear", "ssim_indirect_linear", "ssim_direct"):
+        assert 0.0 < r[k] <= 1.0, (k, r[k])
+    assert r["ssim"] < 0.999, "an 8-spp reference cannot match this closely"
+    assert r["gi_ms"] > 0 and r["frame_ms"] >= r["gi_ms"]
+    for key in ("full", "error", "indirect", "error_indirect"):
+        assert r["images"][key].endswith(".png")
+front = [r for r in recs if r["pareto"]]
+assert front, "no Pareto record"
+for a in front:   # no Pareto record is dominated by another record
+    for b in recs:
+        assert not (b["gi_ms"] < a["gi_ms"] and b["ssim"] > a["ssim"]), (a, b)
+PY
+csv="$out/bench.csv"
+head -1 "$csv" | grep -q '^scene,method,patches,.*,gi_ms,frame_ms,gi_bytes,.*,ssim,.*,ssim_indirect,'
+test "$(wc -l < "$csv")" -eq 12
+html="$out/report/index.html"
+for key in '<svg' 'Pareto front' 'full image SSIM' 'indirect-only SSIM' 'reference.png' '_error.png' '<table'; do
+  grep -q "$key" "$html" || { echo "index.html lacks $key"; exit 1; }
+done
+for img in $(grep -o "cornell-box/[A-Za-z0-9_-]*\.png" "$html" | sort -u); do
+  test -s "$out/report/$img" || { echo "the report links a missing image $img"; exit 1; }
+done
+# A second run loads the cached reference; a damaged cache is reported and rendered again.
+"$bench" "${tiny[@]}" --methods multibounce --bounces 1 --json "$out/again.json" | tee "$out/log2.txt"
+grep -q "cached reference loaded" "$out/log2.txt"
+for f in "$out"/cache/*/full.exr; do echo garbage > "$f"; done
+"$bench" "${tiny[@]}" --methods multibounce --bounces 1 --json "$out/again.json" | tee "$out/log3.txt"
+grep -q "unusable (.*full.exr" "$out/log3.txt"
 if "$bench" --scene cornell-box --methods frobnicate --json "$out/x.json" 2> "$out/err.txt"; then
   echo "an unknown method was accepted"; exit 1
 fi
 grep -q "unknown method 'frobnicate'" "$out/err.txt"
-if "$bench" --scene "$out/no-such.gltf" --json "$out/x.json" 2> "$out/err.txt"; then
+if "$bench" --scene "$out/no-such.gltf" --json "$out/x.json" --no-reference 2> "$out/err.txt"; then
   echo "a missing scene was accepted"; exit 1
 fi
 grep -q "no-such.gltf" "$out/err.txt"
+if "$bench" --bounces 0 --json "$out/x.json" 2> "$out/err.txt"; then
+  echo "--bounces 0 was accepted"; exit 1
+fi
+grep -q -- "--bounces 0: expected a number in 1..16" "$out/err.txt"
 echo "bench ok"

@@ -1,0 +1,51 @@
+#pragma once
+// Path-traced references for the sweep, cached on disk: a reference is identified by
+// everything its pixels depend on - the scene's content hash, the camera, the lights, the
+// image size, samples per pixel, bounce limit, seed and the path tracer's revision - as a
+// canonical text; its 64-bit hash names the cache folder, and the text is stored with the
+// images and compared in full on load, so a hash collision or a changed input can never
+// return another scene's reference. Only complete renders are cached (an interrupted one is
+// thrown away); a folder whose images are missing, unreadable or the wrong size is reported
+// and rendered again.
+#include <atomic>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "engine/camera/camera_pose.h"
+#include "engine/image/image.h"
+#include "engine/pathtrace/path_tracer.h"
+#include "engine/scene/scene.h"
+
+namespace bounce::bench {
+
+// Bump when engine/pathtrace changes what it renders: older cached references become misses.
+inline constexpr int kPathTracerRevision = 1;
+
+struct ReferenceRequest {
+  const scene::Scene* scene = nullptr;
+  camera::CameraPose camera;
+  std::vector<scene::Light> lights;
+  pathtrace::PathTraceSettings settings;  // jobs is not part of the identity
+};
+
+struct ReferenceImages {
+  image::ImageRGBA32F full, direct, indirect;  // scene-linear
+  uint32_t spp = 0;
+  double seconds = 0;  // of the render (0 when loaded)
+  bool cached = false;
+  std::string key;             // the canonical text
+  std::filesystem::path dir;   // the cache folder
+};
+
+// The canonical identity text of a request (one "name value" line per input).
+std::string referenceKey(const ReferenceRequest& request);
+
+// From `cacheDir` if present and valid, else path-traced (with `progress`) and stored.
+// What happened goes to `log` as one line. Throws bake::Cancelled when `cancel` is set during
+// the render, bounce::Error when the cache cannot be written (naming the folder).
+ReferenceImages loadOrRenderReference(const std::filesystem::path& cacheDir, const ReferenceRequest& request,
+                                      const pathtrace::ProgressFn& progress, const std::atomic<bool>* cancel,
+                                      std::string* log);
+
+}  // namespace bounce::bench
