@@ -49,15 +49,15 @@ and settings.
 
   --scene          scenes, comma-separated: the built-in Cornell Box (default), Crytek Sponza
                    from ../shared, or glTF files
-  --patches        target patch counts (default: Cornell 1024,4096; Sponza 4096,8192; others 2048)
+  --patches        target patch counts (default: Cornell 256,512,1024,4096; Sponza 4096,8192; others 2048)
   --rays           rays per patch of the form factors (default 256,1024)
   --bounces        multi-bounce K values, inf = infinitely many (default 1,2,3,5,8,inf);
                    the iterative gather runs the finite ones
   --compression    block16, block8, none (default block16,none)
   --frames         timed frames per configuration (default 9; the median is recorded)
   --size           image size (default: Cornell 512x512, other scenes 1280x720)
-  --quick          the first patch count, 1024 rays, bounces 1,3,8,inf, 5 frames, a
-                   128-spp (Cornell) or 64-spp reference: a few minutes on 2 cores
+  --quick          one patch count (the first; Cornell 1024), 1024 rays, bounces 1,3,8,inf,
+                   5 frames, a 512-spp (Cornell) or 64-spp reference: a few minutes on 2 cores
   --reference-spp  samples per pixel of the reference (default Cornell 1024, others 256)
   --reference-cache  where references are kept (default out/reference-cache)
   --no-reference   timings only (no accuracy fields)
@@ -138,17 +138,17 @@ bool wants(const Options& o, const std::string& method) {
 std::vector<uint32_t> patchTargets(const Options& o, const std::string& scene) {
   std::vector<uint32_t> counts = o.patches;
   if (counts.empty())
-    counts = scene == "cornell-box" ? std::vector<uint32_t>{1024, 4096}
+    counts = scene == "cornell-box" ? std::vector<uint32_t>{256, 512, 1024, 4096}
              : scene == "sponza"    ? std::vector<uint32_t>{4096, 8192}
                                     : std::vector<uint32_t>{2048};
-  if (o.quick) counts.resize(1);
+  if (o.quick) counts = {o.patches.empty() && scene == "cornell-box" ? 1024u : counts.front()};
   return counts;
 }
 
 uint32_t referenceSpp(const Options& o, const std::string& scene) {
   if (o.referenceSpp) return o.referenceSpp;
   const bool cornell = scene == "cornell-box";
-  return o.quick ? (cornell ? 128 : 64) : (cornell ? 1024 : 256);
+  return o.quick ? (cornell ? 512 : 64) : (cornell ? 1024 : 256);
 }
 
 }  // namespace bounce::bench

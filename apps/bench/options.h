@@ -24,7 +24,7 @@ struct Options {
   std::string csvPath;             // default: jsonPath with .csv
   std::string reportDir;           // HTML report (and images) when set
   bool accuracy = true;            // --no-reference: timings only
-  uint32_t referenceSpp = 0;       // 0: per scene (Cornell 1024, others 256; quick: 128, 64)
+  uint32_t referenceSpp = 0;       // 0: per scene (Cornell 1024, others 256; quick: 512, 64)
   std::filesystem::path referenceCache = "out/reference-cache";
 };
 
