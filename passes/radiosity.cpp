@@ -11,6 +11,8 @@
 #include "gi_gather_prepare_comp.spv.h"
 #include "gi_inject_comp.spv.h"
 #include "gi_spread_comp.spv.h"
+#include "gi_temporal_comp.spv.h"
+#include "gi_temporal_prep_comp.spv.h"
 
 namespace bounce::passes {
 namespace {
@@ -94,7 +96,21 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
 
   // The operator.
   uint32_t rowsForB0 = padded_;
-  if (options_.method == GiMethod::MultiBounce) {
+  if (options_.method == GiMethod::Temporal) {
+    if (bake.params.compression == bake::Compression::None)
+      throw Error("radiosity: temporal GI samples the compressed matrix; this bake's matrix is uncompressed "
+                  "(bake with compression block16 or block8)");
+    const bake::CompressedMatrix& m = bake.matrix;
+    if (m.n != n_) throw Error("radiosity: the bake's compressed matrix does not match its patches");
+    if (bake.aliasTables.empty()) {
+      // A bake made without tables (e.g. by hand): build them now.
+      const bake::RowAliasTables tables = bake::buildRowAliasTables(m);
+      temporal_ = std::make_unique<TemporalGather>(ctx, m, tables, options_.temporal);
+    } else {
+      temporal_ = std::make_unique<TemporalGather>(ctx, m, bake.aliasTables, options_.temporal);
+    }
+    rowsForB0 = temporal_->paddedCount();
+  } else if (options_.method == GiMethod::MultiBounce) {
     if (bake.params.compression != bake::Compression::None) {
       const bake::CompressedMatrix& m = bake.matrix;
       if (m.n != n_ || m.blockRowStart.size() != m.blockRows + 1 || m.blockData.size() != m.blockCount() * m.wordsPerBlock())
@@ -220,8 +236,11 @@ VkDeviceSize RadiosityPasses::bytes() const {
                               &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &scaled_, &dense_[0], &dense_[1],
                               &dense_[2]})
     if (*b) total += b->size;
+  if (temporal_) total += temporal_->bytes();
   return total;
 }
+
+uint32_t RadiosityPasses::settleFrames() const { return temporal_ ? temporal_->settleFrames() : 1; }
 
 std::vector<glm::vec3> RadiosityPasses::readPrimary() const { return readVec4(primary_, n_); }
 std::vector<glm::vec3> RadiosityPasses::readIrradiance() const { return readVec4(irradiance_, n_); }
@@ -269,7 +288,9 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
       });
   b0 = inject.b0;
 
-  if (options_.method == GiMethod::MultiBounce)
+  if (temporal_)
+    h = temporal_->addToGraph(graph, b0, h);
+  else if (options_.method == GiMethod::MultiBounce)
     addGather(graph, b0, h);
   else
     addBounces(graph, patches, b0, h);
@@ -419,6 +440,172 @@ void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg:
     h = pass.h;
     in = out;
   }
+}
+
+}  // namespace bounce::passes
+
+namespace bounce::passes {
+
+TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMatrix& m,
+                               const bake::RowAliasTables& tables, const bake::TemporalOptions& options)
+    : ctx_(ctx), options_(options) {
+  bake::checkTemporalOptions(options);
+  if (std::string problem = bake::checkRowAliasTables(tables, m); !problem.empty())
+    throw Error("temporal GI: " + problem);
+  if (m.blockData.size() != m.blockCount() * m.wordsPerBlock() || m.rowColour.size() != size_t(m.n) * 4 ||
+      m.columnColour.size() != size_t(m.n) * 4)
+    throw Error("temporal GI: the compressed matrix's tables are inconsistent");
+  n_ = m.n;
+  blockSize_ = m.blockSize;
+  globalScale_ = m.globalScale;
+  padded_ = std::max((n_ + 63) / 64 * 64, m.blockRows * m.blockSize);
+  blockRowStart_ = storage(ctx, m.blockRowStart, "gi temporal block rows");
+  blockColumn_ = storage(ctx, m.blockColumn, "gi temporal block columns");
+  blockData_ = storage(ctx, m.blockData, "gi temporal blocks");
+  rowColour_ = storage(ctx, m.rowColour, "gi temporal row colours");
+  std::vector<float> columns(size_t(padded_) * 4, 0.0f);  // padding columns weigh 0
+  std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
+  columnColour_ = storage(ctx, columns, "gi temporal column colours");
+  rowWeight_ = storage(ctx, tables.rowWeight, "gi temporal row weights");
+  tables_ = storage(ctx, tables.entries, "gi temporal alias tables");
+  gathered_ = zeroed(ctx, VkDeviceSize(padded_) * 16, "gi temporal y");
+
+  // Chunks of whole block rows whose block data and alias entries each fit one binding.
+  const VkDeviceSize maxRange = std::min<VkDeviceSize>(ctx.properties().limits.maxStorageBufferRange, 1ull << 31);
+  const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 8);
+  const uint64_t W = m.wordsPerBlock(), B = m.blockSize;
+  auto dataEnd = [&](uint32_t br) { return VkDeviceSize(m.blockRowStart[br]) * W * 4; };
+  auto tableEnd = [&](uint32_t br) {  // first byte of the tables of block row br
+    return br * B >= n_ ? VkDeviceSize(tables.entries.size()) * 8 : VkDeviceSize(bake::aliasTableStart(m, br * uint32_t(B))) * 8;
+  };
+  uint32_t br = 0;
+  while (br < m.blockRows) {
+    const VkDeviceSize dataStart = dataEnd(br) / align * align, tableStart = tableEnd(br) / align * align;
+    uint32_t end = br + 1;
+    while (end < m.blockRows && dataEnd(end + 1) - dataStart <= maxRange && tableEnd(end + 1) - tableStart <= maxRange)
+      ++end;
+    Chunk c;
+    c.firstRow = br * m.blockSize;
+    c.rows = std::min(end * m.blockSize, n_) - c.firstRow;
+    c.dataOffset = dataStart;
+    c.dataRange = std::max<VkDeviceSize>(dataEnd(end) - dataStart, 4);
+    c.tableOffset = tableStart;
+    c.tableRange = std::max<VkDeviceSize>(tableEnd(end) - tableStart, 8);
+    if (c.dataRange > maxRange || c.tableRange > maxRange)
+      throw Error("temporal GI: one block row of the matrix exceeds the device's binding size");
+    c.firstWord = uint32_t(dataStart / 4);
+    c.firstEntry = uint32_t(tableStart / 8);
+    chunks_.push_back(c);
+    br = end;
+  }
+  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  prep_ = vk::createComputePipeline(ctx, spv_gi_temporal_prep_comp, computeBindings({S, S, S, S}),
+                                    sizeof(gpu::GiTemporalPush), "gi temporal prep");
+  sample_ = vk::createComputePipeline(ctx, spv_gi_temporal_comp, computeBindings({S, S, S, S, S, S, S, S, S, S, S, S}),
+                                      sizeof(gpu::GiTemporalPush), "gi temporal");
+  history_ = std::make_unique<fg::HistoryStore>();
+}
+
+TemporalGather::~TemporalGather() = default;
+
+VkDeviceSize TemporalGather::bytes() const {
+  VkDeviceSize total = 0;
+  for (const vk::Buffer* b : {&blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &rowWeight_,
+                              &tables_, &gathered_})
+    if (*b) total += b->size;
+  // The history: two copies each of B0 (with the control) and H.
+  return total + 2 * (VkDeviceSize(padded_ + 1) * 16 + VkDeviceSize(padded_) * 16);
+}
+
+VkDeviceSize TemporalGather::tableBytes() const { return tables_.size + rowWeight_.size; }
+
+fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h) {
+  const fg::HistoryBuffer state = graph.useHistory(*history_, "gi temporal primary", {VkDeviceSize(padded_ + 1) * 16});
+  const fg::HistoryBuffer hist = graph.useHistory(*history_, "gi temporal irradiance", {VkDeviceSize(padded_) * 16});
+  const bool valid = state.valid && hist.valid;
+  const uint32_t frame = frame_++;
+  auto import = [&](const char* name, const vk::Buffer& b) { return graph.importBuffer(name, b.buffer, {b.size}); };
+
+  struct Prep {
+    fg::BufferHandle b0, previous, current, y;
+  };
+  const auto& prep = graph.addPass<Prep>(
+      "gi temporal prep",
+      [&](fg::PassBuilder& b, Prep& d) {
+        d.b0 = b.read(b0, fg::Access::StorageReadCompute);
+        d.previous = b.read(state.previous, fg::Access::StorageReadCompute);
+        d.current = b.write(state.current, fg::Access::StorageWriteCompute);
+        d.y = b.write(import("gi temporal y", gathered_), fg::Access::StorageWriteCompute);
+      },
+      [this, valid](const Prep& d, fg::PassContext& pc) {
+        vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, prep_.pipeline);
+        vk::DescriptorWrites()
+            .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
+            .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.previous))
+            .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.current))
+            .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.y))
+            .push(ctx_, pc.cmd, prep_);
+        gpu::GiTemporalPush push{};
+        push.counts = glm::uvec4(n_, padded_, valid ? 1u : 0u, 0);
+        push.params = glm::vec4(options_.blend, bake::kChangeGain, 0, 0);
+        vkCmdPushConstants(pc.cmd, prep_.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
+        vkCmdDispatch(pc.cmd, 1, 1, 1);
+      });
+
+  struct Sample {
+    fg::BufferHandle rowStart, column, data, rowColour, columnColour, rowWeight, tables, y, state, previous, current, h;
+  };
+  const fg::BufferHandle rowStart = import("gi temporal block rows", blockRowStart_),
+                         column = import("gi temporal block columns", blockColumn_),
+                         data = import("gi temporal blocks", blockData_),
+                         rowColour = import("gi temporal row colours", rowColour_),
+                         columnColour = import("gi temporal column colours", columnColour_),
+                         rowWeight = import("gi temporal row weights", rowWeight_),
+                         tables = import("gi temporal alias tables", tables_);
+  const auto& sample = graph.addPass<Sample>(
+      "gi temporal",
+      [&](fg::PassBuilder& b, Sample& d) {
+        const fg::Access R = fg::Access::StorageReadCompute;
+        d.rowStart = b.read(rowStart, R);
+        d.column = b.read(column, R);
+        d.data = b.read(data, R);
+        d.rowColour = b.read(rowColour, R);
+        d.columnColour = b.read(columnColour, R);
+        d.rowWeight = b.read(rowWeight, R);
+        d.tables = b.read(tables, R);
+        d.y = b.read(prep.y, R);
+        d.state = b.read(prep.current, R);
+        d.previous = b.read(hist.previous, R);
+        d.current = b.write(hist.current, fg::Access::StorageWriteCompute);
+        d.h = b.write(h, fg::Access::StorageWriteCompute);
+      },
+      [this, valid, frame](const Sample& d, fg::PassContext& pc) {
+        vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, sample_.pipeline);
+        for (const Chunk& c : chunks_) {
+          vk::DescriptorWrites()
+              .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.rowStart))
+              .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.column))
+              .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.data), c.dataOffset, c.dataRange)
+              .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.rowColour))
+              .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.columnColour))
+              .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.rowWeight))
+              .buffer(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.tables), c.tableOffset, c.tableRange)
+              .buffer(7, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.y))
+              .buffer(8, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.state))
+              .buffer(9, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.previous))
+              .buffer(10, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.current))
+              .buffer(11, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+              .push(ctx_, pc.cmd, sample_);
+          gpu::GiTemporalPush push{};
+          push.counts = glm::uvec4(n_, blockSize_, c.firstRow, c.firstWord);
+          push.sampling = glm::uvec4(options_.samples, options_.seed, frame, c.firstEntry);
+          push.extra = glm::uvec4(padded_, valid ? 1u : 0u, 0, 0);
+          push.params = glm::vec4(globalScale_, 0, 0, 0);
+          vkCmdPushConstants(pc.cmd, sample_.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
+          vkCmdDispatch(pc.cmd, groups(c.rows), 1, 1);
+        }
+      });
+  return sample.h;
 }
 
 }  // namespace bounce::passes

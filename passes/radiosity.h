@@ -6,16 +6,20 @@
 //                multi-bounce matrix T (block-compressed or dense fp32), whatever the bounces
 //                (compressed: after "gi gather prep", B0 times the column colour factors)
 //     or gi bounce 1..K - the classic iterative gather (K products with F), the baseline
+//     or gi temporal prep + gi temporal - temporal radiosity (issue 5, TemporalGather below):
+//                Q alias-table samples per patch per frame, carried across frames
 //   gi spread  - H to the render vertices (up to 4 patches each), the buffer forward reads
 // The renderer adds them only when the lights changed (or when asked), so a static scene
 // runs no GI dispatch after its first frame. Every resource is created from a bake::Bake at
 // construction; bytes() is what they hold on the GPU.
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include "engine/bake/bake.h"
+#include "engine/bake/temporal.h"
 #include "engine/vk/pipeline.h"
 #include "engine/vk/resources.h"
 #include "framegraph/graph.h"
@@ -24,11 +28,55 @@
 
 namespace bounce::passes {
 
-enum class GiMethod { MultiBounce, Iterative };
+enum class GiMethod { MultiBounce, Iterative, Temporal };
 
 struct RadiosityOptions {
   GiMethod method = GiMethod::MultiBounce;
-  int iterativeBounces = 3;  // GiMethod::Iterative: K products with F per frame (1..16)
+  int iterativeBounces = 3;         // GiMethod::Iterative: K products with F per frame (1..16)
+  bake::TemporalOptions temporal;  // GiMethod::Temporal: samples Q, blend w, seed
+};
+
+// Temporal radiosity as its own frame-graph node pair (engine/bake/temporal.h has the method
+// and its CPU reference): "gi temporal prep" (the change of B0, this frame's blend a and
+// y = B0 - (1 - a) B0_prev) and "gi temporal" (Q samples per patch of the compressed matrix
+// through the alias tables; H = (1 - a) H_prev + est(T y)). B0 and H of the last temporal
+// frame are history resources of the graph (fg::HistoryStore, kept by this object; their
+// two copies live in the pool the graph executes with). Cost per frame O(N Q).
+class TemporalGather {
+ public:
+  // Uploads the matrix and the tables. Throws bounce::Error for bad options or tables that do
+  // not belong to the matrix.
+  TemporalGather(const vk::Context& ctx, const bake::CompressedMatrix& m, const bake::RowAliasTables& tables,
+                 const bake::TemporalOptions& options);
+  ~TemporalGather();
+
+  // b0: vec4 per patch, paddedCount() entries (the padding zero); h: where H goes (vec4 per
+  // patch, at least patchCount()). Returns the version of h written. Each call is one frame
+  // of the random streams (frame() counts them).
+  fg::BufferHandle addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h);
+
+  uint32_t patchCount() const { return n_; }
+  uint32_t paddedCount() const { return padded_; }
+  uint32_t frame() const { return frame_; }
+  const bake::TemporalOptions& options() const { return options_; }
+  uint32_t settleFrames() const { return bake::settleFrames(options_); }
+  VkDeviceSize bytes() const;       // its buffers, the history copies included
+  VkDeviceSize tableBytes() const;  // the alias tables and row weights alone
+
+ private:
+  struct Chunk {
+    uint32_t firstRow = 0, rows = 0;
+    VkDeviceSize dataOffset = 0, dataRange = 0, tableOffset = 0, tableRange = 0;
+    uint32_t firstWord = 0, firstEntry = 0;
+  };
+  const vk::Context& ctx_;
+  bake::TemporalOptions options_;
+  uint32_t n_ = 0, padded_ = 0, blockSize_ = 0, frame_ = 0;
+  float globalScale_ = 1;
+  vk::Pipeline prep_, sample_;
+  vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_, rowWeight_, tables_, gathered_;
+  std::vector<Chunk> chunks_;
+  std::unique_ptr<fg::HistoryStore> history_;
 };
 
 class RadiosityPasses {
@@ -46,6 +94,11 @@ class RadiosityPasses {
 
   uint32_t patchCount() const { return n_; }
   VkDeviceSize bytes() const;  // GPU memory of the GI resources (matrix, patch data, buffers)
+  // Frames the passes must run after the lights last changed: 1, or for the temporal method
+  // until its estimate has settled (bake::settleFrames).
+  uint32_t settleFrames() const;
+  TemporalGather* temporal() { return temporal_.get(); }  // GiMethod::Temporal, else null
+  const TemporalGather* temporal() const { return temporal_.get(); }
   // Of the last GI frame (waits for nothing: call after the frame's fence).
   std::vector<glm::vec3> readPrimary() const;     // B0 per patch
   std::vector<glm::vec3> readIrradiance() const;  // H per patch
@@ -74,6 +127,7 @@ class RadiosityPasses {
   vk::Buffer dense_[3];                                  // dense matrix, or F (iterative) in [0]
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;
+  std::unique_ptr<TemporalGather> temporal_;
 };
 
 }  // namespace bounce::passes

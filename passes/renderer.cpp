@@ -74,10 +74,15 @@ Renderer::Built Renderer::buildFrame(fg::Graph& graph, const FrameParams& params
                                    indirectImported_ ? fg::Access::StorageReadVertex : fg::Access::None,
                                    fg::Access::StorageReadVertex);
   indirectImported_ = true;
-  // GI runs when its inputs changed: the lights (or indirect light was just switched back on).
-  const bool runGi = gi_ && params.indirect && (params.forceGi || !giLights_ || *giLights_ != params.lights);
+  // GI runs when its inputs changed: the lights (or indirect light was just switched back on),
+  // and for the temporal method on the frames after that until its estimate has settled.
+  const bool giInputsChanged = !giLights_ || *giLights_ != params.lights;
+  const bool runGi = gi_ && params.indirect &&
+                     (params.forceGi || giInputsChanged || giFramesSinceChange_ < gi_->settleFrames());
   if (runGi) {
     in.indirect = gi_->addToGraph(graph, frame, in.shadows, in.indirect);
+    if (giInputsChanged) giFramesSinceChange_ = 0;
+    ++giFramesSinceChange_;
     giLights_ = params.lights;
   }
   in.extent = extent;

@@ -1,6 +1,8 @@
 #pragma once
 // The standard bounce frame, built from the passes as a host engine would build it:
-//   [shadow maps, when lights changed] -> forward -> display -> [readback | present]
+//   [shadow maps, when lights changed] -> [GI] -> forward -> display -> [readback | present]
+// GI (given a bake) runs on frames whose lights changed; the temporal method also on the
+// RadiosityPasses::settleFrames() frames after a change, then stops until the next one.
 // The graph is rebuilt every frame; passes a frame does not need are not declared (shadow
 // maps for unchanged lights) or culled by the graph (a pass with no consumer).
 // One frame in flight: each frame waits for the previous one's fence, which keeps uniform
@@ -37,7 +39,8 @@ struct FrameParams {
   camera::CameraPose camera;
   std::vector<scene::Light> lights;  // this frame's lights (may move)
   bool indirect = true;              // add the GI passes' indirect light
-  bool forceGi = false;              // run the GI passes even if the lights did not change (benchmarks)
+  bool forceGi = false;              // run the GI passes even if the lights did not change (benchmarks;
+                                     // the temporal method then keeps blending with a = 1 - w)
   float exposureEV = 0.0f;
 };
 
@@ -96,6 +99,7 @@ class Renderer {
   VkSemaphore acquired_ = VK_NULL_HANDLE;
   std::unique_ptr<RadiosityPasses> gi_;
   std::optional<std::vector<scene::Light>> lastLights_, giLights_;
+  uint32_t giFramesSinceChange_ = 0;  // GI frames run since its inputs last changed
   bool indirectImported_ = false;  // imported before: its last access was the forward pass
   fg::CompiledGraph plan_;
   std::string graphviz_;

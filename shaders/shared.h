@@ -96,6 +96,19 @@ struct GiPush {
   vec4 scale;
 };
 
+// Temporal radiosity (passes/radiosity.h, TemporalGather; shaders/gi_temporal*.comp).
+// gi temporal prep:  counts = (patches, padded count P, history valid, 0), params = (w, change gain, 0, 0)
+// gi temporal:       counts = (patches, block size, first row, first block word of the binding),
+//                    sampling = (Q, seed, frame, first alias entry of the binding),
+//                    extra = (P, history valid, 0, 0), params = (matrix global scale, 0, 0, 0)
+// The temporal state buffer holds B0 of the frame in [0, P) and the control (a, n, r, 0) at P.
+struct GiTemporalPush {
+  uvec4 counts;
+  uvec4 sampling;
+  uvec4 extra;
+  vec4 params;
+};
+
 #ifdef __cplusplus
 }  // namespace bounce::gpu
 #endif

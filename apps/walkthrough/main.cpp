@@ -98,8 +98,12 @@ int run(const walkthrough::Options& o) {
   passes::RendererSettings settings;
   settings.view = o.view;
   settings.shadows = {o.shadowCubeSize, o.shadowMapSize};
-  settings.gi.method = o.gi == "iterative" ? passes::GiMethod::Iterative : passes::GiMethod::MultiBounce;
+  settings.gi.method = o.gi == "iterative"  ? passes::GiMethod::Iterative
+                      : o.gi == "temporal" ? passes::GiMethod::Temporal
+                                           : passes::GiMethod::MultiBounce;
   settings.gi.iterativeBounces = o.iterativeBounces;
+  settings.gi.temporal.samples = o.samples;
+  settings.gi.temporal.blend = o.blend;
   std::optional<bake::Bake> baked;
   scene::Scene renderScene;
   if (o.gi != "off") {
@@ -121,8 +125,11 @@ int run(const walkthrough::Options& o) {
     bar.finish();
     std::printf("gi: %zu patches, %s, %.0f ms to load or bake\n", baked->patches.size(),
                 o.gi == "iterative" ? ("iterative, " + std::to_string(o.iterativeBounces) + " bounces per frame").c_str()
-                                    : ("multi-bounce matrix, " + bake::bouncesName(bp.bounces) + " bounces, " +
-                                       o.compression).c_str(),
+                : o.gi == "temporal"
+                    ? ("temporal, " + std::to_string(o.samples) + " samples per patch, blend " +
+                       std::to_string(o.blend).substr(0, 5) + ", " + bake::bouncesName(bp.bounces) + " bounces, " +
+                       o.compression).c_str()
+                    : ("multi-bounce matrix, " + bake::bouncesName(bp.bounces) + " bounces, " + o.compression).c_str(),
                 nowMs() - bakeStart);
   }
   passes::Renderer renderer(ctx, baked ? renderScene : scene, settings, baked ? &*baked : nullptr);

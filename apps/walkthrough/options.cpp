@@ -29,7 +29,8 @@ usage: walkthrough [options]
   --shadow-size C,M    shadow cube face and 2D map sizes (default 1024,2048)
   --gi MODE            indirect light: multibounce (default; one gather with the baked
                        multi-bounce matrix), iterative (classic: K products with F per
-                       frame), off (no bake, no GI passes)
+                       frame), temporal (Q alias-table samples of the matrix per patch per
+                       frame, blended over frames), off (no bake, no GI passes)
   --bake FILE          bake file (default bake/<scene name>.bounce-bake); made when missing,
                        stale or corrupt, reused otherwise
   --rebake             bake even if the file is valid
@@ -38,6 +39,9 @@ usage: walkthrough [options]
   --bounces K|inf      bounces in the matrix, 1..16 or inf (default inf)
   --compression C      matrix storage: block16 (default), block8 or none (dense fp32)
   --iterative-bounces K  bounces per frame of --gi iterative (default 3)
+  --samples Q          samples per patch per frame of --gi temporal, 1..256 (default 32)
+  --blend W            history weight of --gi temporal, 0..0.999 (default 0.9): the estimate
+                       settles over 1/(1-W) frames after a light change, then GI stops
   --jobs N             bake threads (default: all cores)
   --device N           Vulkan device index (see --list-devices); default: prefer a discrete GPU
   --list-devices       list Vulkan devices and exit
@@ -91,8 +95,8 @@ Options parseOptions(const std::vector<std::string>& args) {
     else if (a == "--test-window-events") o.testWindowEvents = true;
     else if (a == "--gi") {
       o.gi = value();
-      if (o.gi != "multibounce" && o.gi != "iterative" && o.gi != "off")
-        throw Error("--gi " + o.gi + ": use multibounce, iterative or off");
+      if (o.gi != "multibounce" && o.gi != "iterative" && o.gi != "temporal" && o.gi != "off")
+        throw Error("--gi " + o.gi + ": use multibounce, iterative, temporal or off");
     } else if (a == "--bake") o.bakeFile = value();
     else if (a == "--rebake") o.rebake = true;
     else if (a == "--patches") o.patches = number<uint32_t>(a, value(), 1, 1000000);
@@ -106,6 +110,8 @@ Options parseOptions(const std::vector<std::string>& args) {
       if (o.compression != "none" && o.compression != "block8" && o.compression != "block16")
         throw Error("--compression " + o.compression + ": use block16, block8 or none");
     } else if (a == "--iterative-bounces") o.iterativeBounces = number<int>(a, value(), 1, 16);
+    else if (a == "--samples") o.samples = number<uint32_t>(a, value(), 1, 256);
+    else if (a == "--blend") o.blend = number<float>(a, value(), 0.0f, 0.999f);
     else if (a == "--jobs") o.jobs = number<unsigned>(a, value(), 1, 1024);
     else throw Error("unknown option " + a + " (see --help)");
   }

@@ -29,7 +29,7 @@ struct Options {
   bool indirect = true;
   uint32_t shadowCubeSize = 1024, shadowMapSize = 2048;
   // Radiosity GI (issue 3): method, bake file and bake parameters.
-  std::string gi = "multibounce";    // multibounce | iterative | off
+  std::string gi = "multibounce";    // multibounce | iterative | temporal | off
   std::filesystem::path bakeFile;    // default: bake/<scene file stem>.bounce-bake
   bool rebake = false;
   uint32_t patches = 1024;           // target patch count (when patchSize is 0)
@@ -38,6 +38,8 @@ struct Options {
   int bounces = -1;                  // -1: infinite
   std::string compression = "block16";
   int iterativeBounces = 3;          // --gi iterative: products with F per frame
+  uint32_t samples = 32;             // --gi temporal: samples per patch per frame (1..256)
+  float blend = 0.9f;                // --gi temporal: history weight w (0..0.999)
   unsigned jobs = 0;                 // bake threads (0: all cores)
   bool help = false;
   bool testWindowEvents = false;     // tests: resize at frame 3, minimise + restore at 6-7

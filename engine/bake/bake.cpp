@@ -69,6 +69,13 @@ Bake bakeScene(const scene::Scene& source, const BakeParams& params, scene::Scen
     progress("compression", 1);
     bake.stageSeconds.emplace_back("compression", secondsSince(start));
     progress.throwIfCancelled();
+
+    // Always (0.48x the block16 matrix's bytes, a small part of the bake's time), so that a
+    // bake serves every GI method.
+    start = Clock::now();
+    bake.aliasTables = buildRowAliasTables(bake.matrix, jobs, progress);
+    bake.stageSeconds.emplace_back("alias tables", secondsSince(start));
+    progress.throwIfCancelled();
   }
   return bake;
 }

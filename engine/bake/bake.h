@@ -1,12 +1,14 @@
 #pragma once
 // A bake: everything the GI passes need for one scene and one set of parameters - patches,
-// form factors and the (compressed) multi-bounce transport matrix - and the bake itself:
-// source scene -> patch size -> render mesh -> patches -> form factors -> matrix -> blocks.
+// form factors, the (compressed) multi-bounce transport matrix and its alias tables - and the
+// bake itself: source scene -> patch size -> render mesh -> patches -> form factors -> matrix
+// -> blocks -> alias tables (temporal radiosity samples the blocks' rows through them).
 #include <filesystem>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "engine/bake/alias_table.h"
 #include "engine/bake/compression.h"
 #include "engine/bake/form_factors.h"
 #include "engine/bake/patches.h"
@@ -28,6 +30,7 @@ struct Bake {
   SparseMatrix formFactors;
   FormFactorStats formFactorStats;
   CompressedMatrix matrix;  // compression != None
+  RowAliasTables aliasTables;  // compression != None: the two-level tables over `matrix`
   DenseRGB dense;           // compression == None
   std::vector<std::pair<std::string, double>> stageSeconds;  // "patches", "form factors", ...
 };

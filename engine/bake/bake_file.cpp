@@ -298,6 +298,8 @@ std::string checkBake(const Bake& b, bool otherMatrixEmpty) {
     if (otherMatrixEmpty && (M.n != 0 || !M.blockRowStart.empty() || !M.blockColumn.empty() || !M.blockData.empty() ||
                              !M.rowColour.empty() || !M.columnColour.empty()))
       return "a compressed matrix in an uncompressed bake";
+    if (otherMatrixEmpty && (b.aliasTables.n != 0 || !b.aliasTables.rowWeight.empty() || !b.aliasTables.entries.empty()))
+      return "alias tables in an uncompressed bake";
   } else {
     const uint32_t B = b.params.compression == Compression::Block8 ? 8 : 16;
     if (M.n != n) return "compressed matrix is for " + std::to_string(M.n) + " patches, not " + std::to_string(n);
@@ -331,6 +333,9 @@ std::string checkBake(const Bake& b, bool otherMatrixEmpty) {
         return "a colour factor is negative or not finite";
     if (otherMatrixEmpty && (D.n != 0 || !D.channel[0].empty() || !D.channel[1].empty() || !D.channel[2].empty()))
       return "a dense matrix in a compressed bake";
+    const RowAliasTables& T = b.aliasTables;
+    if (!(T.n == 0 && T.rowWeight.empty() && T.entries.empty()))
+      if (std::string e = checkRowAliasTables(T, M); !e.empty()) return e;
   }
   for (const auto& [name, seconds] : b.stageSeconds) {
     if (name.size() > kMaxStageName) return "stage name of " + std::to_string(name.size()) + " bytes";
@@ -454,6 +459,12 @@ void writePayload(Writer& w, const Bake& b) {
   w.putArray(M.blockData);
   w.putArray(M.rowColour);
   w.putArray(M.columnColour);
+  const RowAliasTables noTables;
+  const RowAliasTables& T = compressed ? b.aliasTables : noTables;
+  w.put(T.n);
+  w.put(T.blockSize);
+  w.putArray(T.rowWeight);
+  w.putArray(T.entries);
   const DenseRGB noDense;
   const DenseRGB& D = compressed ? noDense : b.dense;
   w.put(D.n);
@@ -637,6 +648,11 @@ void readPayload(Reader& r, Bake& b) {
   r.getArray(M.blockData, "block data");
   r.getArray(M.rowColour, "row colours");
   r.getArray(M.columnColour, "column colours");
+  RowAliasTables& T = b.aliasTables;
+  T.n = r.get<uint32_t>();
+  T.blockSize = r.get<uint32_t>();
+  r.getArray(T.rowWeight, "alias-table row weights");
+  r.getArray(T.entries, "alias-table entries");
   DenseRGB& D = b.dense;
   D.n = r.get<uint32_t>();
   for (auto& c : D.channel) r.getArray(c, "dense matrix");

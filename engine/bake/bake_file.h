@@ -2,8 +2,9 @@
 // The bake file: versioned little-endian binary.
 //   header: magic "BOUNCEBK", format version, scene hash, the BakeParams, payload size and a
 //           64-bit checksum of the payload
-//   payload: the Bake's sections (patches, samples, vertex weights, form factors, matrix),
-//           each with its element count
+//   payload: the Bake's sections (patches, samples, vertex weights, form factors, matrix,
+//           alias tables), each with its element count; a compressed bake's alias tables
+//           may be absent (an empty section: the GI builds them when it needs them)
 // Written to a temporary file and renamed, so an interrupted write never leaves a broken
 // file. Reading checks everything; a file that does not fit is reported, never trusted.
 //
@@ -34,7 +35,8 @@
 
 namespace bounce::bake {
 
-constexpr uint32_t kBakeFileVersion = 3;  // 2: block offsets and colour factors; 3: offsets times t
+// 2: block offsets and colour factors; 3: offsets times t; 4: alias tables (temporal radiosity)
+constexpr uint32_t kBakeFileVersion = 4;
 constexpr uint32_t kBakeHeaderBytes = 80;
 constexpr size_t kBakeHeaderChecksumOffset = 16;
 constexpr size_t kBakePayloadChecksumOffset = 72;

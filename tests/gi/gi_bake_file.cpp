@@ -628,7 +628,8 @@ TEST_F(CornellBakeTest, BakeWriteReadAndRenderMeshAgree) {
     stages.push_back(name);
     EXPECT_GE(t, 0.0);
   }
-  EXPECT_EQ(stages, (std::vector<std::string>{"patches", "form factors", "transport", "compression"}));
+  // "alias tables": issue 5's temporal radiosity (helper ht; engine/bake/alias_table.h).
+  EXPECT_EQ(stages, (std::vector<std::string>{"patches", "form factors", "transport", "compression", "alias tables"}));
 
   const fs::path file = dir_ / "cornell.bounce-bake";
   writeBakeFile(file, b);
