@@ -467,6 +467,10 @@ TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMat
   std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
   columnColour_ = storage(ctx, columns, "gi temporal column colours");
   rowWeight_ = storage(ctx, tables.rowWeight, "gi temporal row weights");
+  std::vector<float> columnLum(padded_, 0.0f);
+  const std::vector<float> lum = bake::columnLuminance(m);
+  std::copy(lum.begin(), lum.end(), columnLum.begin());
+  columnLum_ = storage(ctx, columnLum, "gi temporal column luminance");
   tables_ = storage(ctx, tables.entries, "gi temporal alias tables");
   gathered_ = zeroed(ctx, VkDeviceSize(padded_) * 16, "gi temporal y");
 
@@ -501,7 +505,7 @@ TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMat
   const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
   prep_ = vk::createComputePipeline(ctx, spv_gi_temporal_prep_comp, computeBindings({S, S, S, S}),
                                     sizeof(gpu::GiTemporalPush), "gi temporal prep");
-  sample_ = vk::createComputePipeline(ctx, spv_gi_temporal_comp, computeBindings({S, S, S, S, S, S, S, S, S, S, S, S}),
+  sample_ = vk::createComputePipeline(ctx, spv_gi_temporal_comp, computeBindings({S, S, S, S, S, S, S, S, S, S, S, S, S}),
                                       sizeof(gpu::GiTemporalPush), "gi temporal");
   history_ = std::make_unique<fg::HistoryStore>();
 }
@@ -510,8 +514,8 @@ TemporalGather::~TemporalGather() = default;
 
 VkDeviceSize TemporalGather::bytes() const {
   VkDeviceSize total = 0;
-  for (const vk::Buffer* b : {&blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &rowWeight_,
-                              &tables_, &gathered_})
+  for (const vk::Buffer* b : {&blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &columnLum_,
+                              &rowWeight_, &tables_, &gathered_})
     if (*b) total += b->size;
   // The history: two copies each of B0 (with the control) and H.
   return total + 2 * (VkDeviceSize(padded_ + 1) * 16 + VkDeviceSize(padded_) * 16);
@@ -553,13 +557,15 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
       });
 
   struct Sample {
-    fg::BufferHandle rowStart, column, data, rowColour, columnColour, rowWeight, tables, y, state, previous, current, h;
+    fg::BufferHandle rowStart, column, data, rowColour, columnColour, columnLum, rowWeight, tables, y, state, previous,
+        current, h;
   };
   const fg::BufferHandle rowStart = import("gi temporal block rows", blockRowStart_),
                          column = import("gi temporal block columns", blockColumn_),
                          data = import("gi temporal blocks", blockData_),
                          rowColour = import("gi temporal row colours", rowColour_),
                          columnColour = import("gi temporal column colours", columnColour_),
+                         columnLum = import("gi temporal column luminance", columnLum_),
                          rowWeight = import("gi temporal row weights", rowWeight_),
                          tables = import("gi temporal alias tables", tables_);
   const auto& sample = graph.addPass<Sample>(
@@ -571,6 +577,7 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
         d.data = b.read(data, R);
         d.rowColour = b.read(rowColour, R);
         d.columnColour = b.read(columnColour, R);
+        d.columnLum = b.read(columnLum, R);
         d.rowWeight = b.read(rowWeight, R);
         d.tables = b.read(tables, R);
         d.y = b.read(prep.y, R);
@@ -595,6 +602,7 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
               .buffer(9, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.previous))
               .buffer(10, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.current))
               .buffer(11, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+              .buffer(12, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.columnLum))
               .push(ctx_, pc.cmd, sample_);
           gpu::GiTemporalPush push{};
           push.counts = glm::uvec4(n_, blockSize_, c.firstRow, c.firstWord);

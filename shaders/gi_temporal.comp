@@ -25,6 +25,7 @@ layout(set = 0, binding = 8, std430) readonly buffer State { vec4 state[]; };   
 layout(set = 0, binding = 9, std430) readonly buffer Previous { vec4 hPrevious[]; };
 layout(set = 0, binding = 10, std430) writeonly buffer Current { vec4 hCurrent[]; };
 layout(set = 0, binding = 11, std430) writeonly buffer Irradiance { vec4 h[]; };
+layout(set = 0, binding = 12, std430) readonly buffer ColumnLum { float columnLum[]; };  // padded (0)
 
 layout(push_constant) uniform Push { GiTemporalPush push; };
 
@@ -70,32 +71,57 @@ void main() {
       vec2 w0 = unpackHalf2x16(blockData[base]), w1 = unpackHalf2x16(blockData[base + 1u]),
            w2 = unpackHalf2x16(blockData[base + 2u]);
       vec3 scale = vec3(w0, w1.x), offset = vec3(w1.y, w2);
-      uint col0 = blockColumn[block] * B;
-      vec3 value[16];
-      float weight[16];
+      // The weights w of the row's B entries (alias_table.h): codes, block map, column luminance.
+      precise float S = (0.2126 * abs(scale.x) + 0.7152 * abs(scale.y)) + 0.0722 * abs(scale.z);
+      precise float O = (0.2126 * abs(offset.x) + 0.7152 * abs(offset.y)) + 0.0722 * abs(offset.z);
+      uint col0 = blockColumn[block] * B, codeWord = base + 3u + inBlock * (B / 4u);
+      uint codes[4];  // the row's B codes (B / 4 words)
+      for (uint k = 0u; k < B / 4u; ++k) codes[k] = blockData[codeWord + k];
+      // Two passes without local arrays or breaks (lavapipe runs 8 rows per SIMD group; a
+      // divergent early exit or a dynamically indexed array costs more than the arithmetic):
+      // the total, then the first entry whose running sum passes the target.
       precise float total = 0.0;
       for (uint e = 0u; e < B; ++e) {
-        uint code = (blockData[base + 3u + (inBlock * B + e) / 4u] >> (8u * (e % 4u))) & 0xffu;
+        uint code = (codes[e / 4u] >> (8u * (e % 4u))) & 0xffu;
         precise float t = float(code) * inv255;
         precise float u = t * t;
-        precise vec3 mapped = scale * u + offset * t;
-        precise vec3 factor = (rc * columnColour[col0 + e].rgb) * g;
-        precise vec3 v = factor * mapped;
-        precise float wv = (0.2126 * abs(v.x) + 0.7152 * abs(v.y)) + 0.0722 * abs(v.z);
-        value[e] = v;
-        weight[e] = wv;
+        precise float shape = S * u + O * t;
+        precise float wv = columnLum[col0 + e] * shape;
         total += wv;
       }
       if (!(total > 0.0)) continue;
       precise float target = float(r3 >> 8u) * (1.0 / 16777216.0) * total;
-      uint pick = 0u;
+      uint pick = 0u, last = 0u;
+      bool found = false;
+      float pickWeight = 0.0, lastWeight = 0.0;
       precise float cum = 0.0;
       for (uint e = 0u; e < B; ++e) {
-        if (weight[e] > 0.0) pick = e;
-        cum += weight[e];
-        if (target < cum && weight[e] > 0.0) break;
+        uint code = (codes[e / 4u] >> (8u * (e % 4u))) & 0xffu;
+        precise float t = float(code) * inv255;
+        precise float u = t * t;
+        precise float shape = S * u + O * t;
+        precise float wv = columnLum[col0 + e] * shape;
+        cum += wv;
+        bool positive = wv > 0.0;
+        last = positive ? e : last;
+        lastWeight = positive ? wv : lastWeight;
+        bool take = !found && positive && target < cum;
+        pick = take ? e : pick;
+        pickWeight = take ? wv : pickWeight;
+        found = found || take;
       }
-      acc += (value[pick] / weight[pick]) * y[col0 + pick].rgb;
+      if (!found) {  // the target rounded up to the total: the last entry of positive weight
+        pick = last;
+        pickWeight = lastWeight;
+      }
+      // The chosen entry, decoded exactly (its colour included).
+      uint code = (codes[pick / 4u] >> (8u * (pick % 4u))) & 0xffu;
+      precise float t = float(code) * inv255;
+      precise float u = t * t;
+      precise vec3 mapped = scale * u + offset * t;
+      precise vec3 factor = (rc * columnColour[col0 + pick].rgb) * g;
+      precise vec3 v = factor * mapped;
+      acc += (v / pickWeight) * y[col0 + pick].rgb;
     }
     est = acc * (R / float(Q));
   }

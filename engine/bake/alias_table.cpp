@@ -104,36 +104,64 @@ uint64_t aliasTableEntries(const CompressedMatrix& m) {
   return aliasTableStart(m, last) + (m.blockRowStart[last / m.blockSize + 1] - m.blockRowStart[last / m.blockSize]);
 }
 
-void decodeRowSlice(const CompressedMatrix& m, uint64_t block, uint32_t row, glm::vec3* value, float* weight) {
+namespace {
+
+float lum(float r, float g, float b) { return (0.2126f * std::abs(r) + 0.7152f * std::abs(g)) + 0.0722f * std::abs(b); }
+
+uint32_t code(const CompressedMatrix& m, const uint32_t* words, uint32_t row, uint32_t e) {
+  const uint32_t B = m.blockSize, inBlock = row % B;
+  return (words[3 + (inBlock * B + e) / 4] >> (8 * (e % 4))) & 0xffu;
+}
+
+// float(1 / 255), the shader's constant (bits 0x3b808081).
+constexpr float kInv255 = 1.0f / 255.0f;
+
+}  // namespace
+
+std::vector<float> columnLuminance(const CompressedMatrix& m) {
+  std::vector<float> l(m.n);
+  for (uint32_t j = 0; j < m.n; ++j)
+    l[j] = lum(m.columnColour[size_t(j) * 4], m.columnColour[size_t(j) * 4 + 1], m.columnColour[size_t(j) * 4 + 2]);
+  return l;
+}
+
+void rowSliceWeights(const CompressedMatrix& m, const std::vector<float>& columnLum, uint64_t block, uint32_t row,
+                     float* weight) {
   const uint32_t B = m.blockSize;
   const uint32_t* words = m.blockData.data() + block * m.wordsPerBlock();
   const glm::vec2 w0 = glm::unpackHalf2x16(words[0]), w1 = glm::unpackHalf2x16(words[1]),
                   w2 = glm::unpackHalf2x16(words[2]);
-  const glm::vec3 scale(w0.x, w0.y, w1.x), offset(w1.y, w2.x, w2.y);
-  const glm::vec3 rowColour(m.rowColour[size_t(row) * 4], m.rowColour[size_t(row) * 4 + 1],
-                            m.rowColour[size_t(row) * 4 + 2]);
-  const uint32_t inBlock = row % B, firstColumn = m.blockColumn[block] * B;
-  const float g = m.globalScale;
+  // The shader's operations, one by one (no contraction on either side).
+  const float S = lum(w0.x, w0.y, w1.x), O = lum(w1.y, w2.x, w2.y);
+  const uint32_t firstColumn = m.blockColumn[block] * B;
   for (uint32_t e = 0; e < B; ++e) {
     const uint32_t col = firstColumn + e;
     if (col >= m.n) {
-      value[e] = glm::vec3(0);
       weight[e] = 0;
       continue;
     }
-    const uint32_t code = (words[3 + (inBlock * B + e) / 4] >> (8 * (e % 4))) & 0xffu;
-    // The shader's operations, one by one (no contraction on either side).
-    const float t = float(code) * (1.0f / 255.0f);
+    const float t = float(code(m, words, row, e)) * kInv255;
     const float u = t * t;
-    glm::vec3 v;
-    for (int c = 0; c < 3; ++c) {
-      const float mapped = scale[c] * u + offset[c] * t;
-      const float factor = (rowColour[c] * m.columnColour[size_t(col) * 4 + c]) * g;
-      v[c] = factor * mapped;
-    }
-    value[e] = v;
-    weight[e] = (0.2126f * std::abs(v.x) + 0.7152f * std::abs(v.y)) + 0.0722f * std::abs(v.z);
+    const float shape = S * u + O * t;
+    weight[e] = columnLum[col] * shape;
   }
+}
+
+glm::vec3 decodeEntry(const CompressedMatrix& m, uint64_t block, uint32_t row, uint32_t e) {
+  const uint32_t* words = m.blockData.data() + block * m.wordsPerBlock();
+  const glm::vec2 w0 = glm::unpackHalf2x16(words[0]), w1 = glm::unpackHalf2x16(words[1]),
+                  w2 = glm::unpackHalf2x16(words[2]);
+  const glm::vec3 scale(w0.x, w0.y, w1.x), offset(w1.y, w2.x, w2.y);
+  const uint32_t col = m.blockColumn[block] * m.blockSize + e;
+  const float t = float(code(m, words, row, e)) * kInv255;
+  const float u = t * t;
+  glm::vec3 v;
+  for (int c = 0; c < 3; ++c) {
+    const float mapped = scale[c] * u + offset[c] * t;
+    const float factor = (m.rowColour[size_t(row) * 4 + c] * m.columnColour[size_t(col) * 4 + c]) * m.globalScale;
+    v[c] = factor * mapped;
+  }
+  return v;
 }
 
 RowAliasTables buildRowAliasTables(const CompressedMatrix& m, unsigned jobs, const Progress& progress) {
@@ -143,6 +171,7 @@ RowAliasTables buildRowAliasTables(const CompressedMatrix& m, unsigned jobs, con
   t.blockSize = m.blockSize;
   t.rowWeight.assign(m.n, 0.0f);
   t.entries.resize(aliasTableEntries(m));
+  const std::vector<float> columnLum = columnLuminance(m);
   const unsigned threads = jobs ? jobs : std::max(1u, std::thread::hardware_concurrency());
   tbb::task_arena arena{int(threads)};
   std::atomic<uint32_t> done{0};
@@ -157,12 +186,11 @@ RowAliasTables buildRowAliasTables(const CompressedMatrix& m, unsigned jobs, con
       }
       const uint32_t B = m.blockSize, first = m.blockRowStart[r], K = m.blockRowStart[r + 1] - first;
       std::vector<double> weights(K);
-      glm::vec3 value[16];
       float w[16];
       for (uint32_t row = r * B; row < std::min(m.n, (r + 1) * B); ++row) {
         double rowSum = 0;
         for (uint32_t k = 0; k < K; ++k) {
-          decodeRowSlice(m, first + k, row, value, w);
+          rowSliceWeights(m, columnLum, first + k, row, w);
           double s = 0;
           for (uint32_t e = 0; e < B; ++e) s += w[e];
           weights[k] = s;

@@ -34,10 +34,10 @@ std::vector<double> rowProbabilities(const bake::CompressedMatrix& m, const bake
   const uint32_t B = m.blockSize, r = row / B, first = m.blockRowStart[r], K = m.blockRowStart[r + 1] - first;
   if (K == 0) return p;
   const std::vector<double> pb = bake::aliasProbabilities(t.entries.data() + bake::aliasTableStart(m, row), K);
-  glm::vec3 value[16];
+  const std::vector<float> columnLum = bake::columnLuminance(m);
   float w[16];
   for (uint32_t k = 0; k < K; ++k) {
-    bake::decodeRowSlice(m, first + k, row, value, w);
+    bake::rowSliceWeights(m, columnLum, first + k, row, w);
     double total = 0;
     for (uint32_t e = 0; e < B; ++e) total += w[e];
     for (uint32_t e = 0; e < B; ++e) {
@@ -164,14 +164,11 @@ TEST(GiAliasTable, SeventyThousandPatches) {
     EXPECT_LT(worst, 1e-6) << "row " << i;
   }
   // Sampling row 69999 reaches columns above 65,535 only: its band is the last block columns.
-  glm::vec3 value[16];
-  float w[16];
   const uint32_t row = 69999, r = row / 16, first = m.blockRowStart[r], K = m.blockRowStart[r + 1] - first;
   for (uint32_t s = 0; s < 100; ++s) {
     const uint32_t slot = bake::sampleAlias(t.entries.data() + bake::aliasTableStart(m, row), K,
                                             bake::temporalRandom(1, row, 0, 2 * s), bake::temporalRandom(1, row, 0, 2 * s + 1));
     ASSERT_LT(slot, K);
-    bake::decodeRowSlice(m, first + slot, row, value, w);
     EXPECT_GT(m.blockColumn[first + slot] * 16, 65535u);
   }
 }
