@@ -8,6 +8,7 @@
 // scene share one device, one reference and one set of patches per count, so their ratios
 // are comparable.
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -133,6 +134,50 @@ json timingJson(const Timing& t) {
   return j;
 }
 
+double lum(const glm::vec3& v) { return 0.2126 * v.r + 0.7152 * v.g + 0.0722 * v.b; }
+
+// Area-weighted sum |lum(H - H*)| / sum |lum H*| over patches: the error of the indirect light
+// as the image sees it (bright, large patches count more).
+double energyError(const std::vector<glm::vec3>& h, const std::vector<glm::vec3>& exact, const bake::PatchSet& p) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < h.size(); ++i) {
+    num += p.patches[i].area * std::abs(lum(h[i] - exact[i]));
+    den += p.patches[i].area * std::abs(lum(exact[i]));
+  }
+  return den > 0 ? num / den : 0.0;
+}
+
+// Per-patch relative error |lum(H - H*)| / lum H*, mean and max over patches; receivers below
+// 1 % of the mean are measured against 1 % of the mean (as bake::measureCompressionError).
+std::pair<double, double> patchError(const std::vector<glm::vec3>& h, const std::vector<glm::vec3>& exact) {
+  double mean = 0;
+  for (const glm::vec3& e : exact) mean += std::abs(lum(e));
+  mean /= std::max<size_t>(exact.size(), 1);
+  double sum = 0, worst = 0;
+  for (size_t i = 0; i < h.size(); ++i) {
+    const double e = std::abs(lum(h[i] - exact[i])) / std::max(std::abs(lum(exact[i])), 0.01 * mean + 1e-30);
+    sum += e, worst = std::max(worst, e);
+  }
+  return {sum / std::max<size_t>(h.size(), 1), worst};
+}
+
+// The scene's lights moved by t in [-1, 1]: positional lights shifted along x by t * 15 % of
+// the bounds' width (the Cornell Box's light stays in the ceiling), directional lights turned
+// by t * 20 degrees about the vertical. t = 0 is the scene's own lighting.
+std::vector<scene::Light> movedLights(const std::vector<scene::Light>& base, const scene::Bounds& bounds, double t) {
+  std::vector<scene::Light> out = base;
+  const float angle = float(t) * glm::radians(20.0f), c = std::cos(angle), sn = std::sin(angle);
+  for (scene::Light& l : out) {
+    if (l.type == scene::LightType::Directional) {
+      const glm::vec3 d = l.direction;
+      l.direction = glm::normalize(glm::vec3(c * d.x + sn * d.z, d.y, -sn * d.x + c * d.z));
+    } else {
+      l.position.x += float(t) * 0.15f * bounds.size().x;
+    }
+  }
+  return out;
+}
+
 // Everything the sweep of one scene shares.
 struct SceneRun {
   const Options& o;
@@ -182,6 +227,113 @@ void save(const Options& o, json& out) {
   }
   writeCsv(o.csvPath, out);
   if (!o.reportDir.empty()) writeHtml(o.reportDir, out);
+}
+
+// The temporal method (issue 5) on the block16 matrix `b.matrix` whose exact gather at the
+// scene's lights is `exact`: for each Q and w, the GI time per frame in its steady state
+// (forceGi: it keeps blending with a = 1 - w), accuracy after it settled, and over frames at
+// 64x64 (per-patch H does not depend on the image size): flicker under static light, the lag
+// after a light jump, the error along a smoothly moving light.
+void sweepTemporal(const vk::Context& ctx, SceneRun& s, const scene::Scene& render, bake::Bake& b,
+                   const std::vector<glm::vec3>& exact, const FrameSet& direct, json base, json& out,
+                   const bake::Progress& progress, cli::ProgressBar& bar) {
+  double t0 = seconds();
+  b.aliasTables = bake::buildRowAliasTables(b.matrix, s.o.jobs, progress);
+  const double tableSeconds = seconds() - t0;
+  bar.finish();
+  const VkExtent2D small{64, 64};
+  const scene::Bounds& bounds = s.source.bounds;
+  // Exact gathers at other lights come from the multi-bounce renderer of the same matrix.
+  passes::Renderer exactRenderer(ctx, render, {}, &b);
+  auto exactAt = [&](const std::vector<scene::Light>& lights) {
+    passes::FrameParams f = s.frame;
+    f.lights = lights;
+    exactRenderer.renderOffscreen(f, small, false);
+    return exactRenderer.radiosity()->readIrradiance();
+  };
+  const std::vector<scene::Light> jumped = movedLights(s.frame.lights, bounds, 1.0);
+  const std::vector<glm::vec3> exactJumped = exactAt(jumped);
+  constexpr uint32_t kMovingFrames = 32;
+  std::vector<std::vector<glm::vec3>> exactMoving;
+  for (uint32_t f = 0; f < kMovingFrames; ++f)
+    exactMoving.push_back(exactAt(movedLights(s.frame.lights, bounds, std::sin(2.0 * M_PI * f / 128.0))));
+
+  for (float w : s.o.blends)
+    for (uint32_t q : s.o.samples) {
+      if (g_interrupted) throw bake::Cancelled();
+      passes::RendererSettings settings;
+      settings.gi.method = passes::GiMethod::Temporal;
+      settings.gi.temporal.samples = q;
+      settings.gi.temporal.blend = w;
+      passes::Renderer r(ctx, render, settings, &b);
+      passes::RadiosityPasses& gi = *r.radiosity();
+      const Timing t = measure(r, s.frame, s.extent, s.o.frames);
+      json rec = base;
+      rec["method"] = "temporal";
+      rec["params"]["Q"] = q;
+      rec["params"]["w"] = w;
+      rec.update(timingJson(t));
+      rec["gi_bytes"] = gi.bytes();
+      rec["alias_table_bytes"] = gi.temporal()->tableBytes();
+      rec["matrix_bytes"] = b.matrix.bytes();
+      rec["bake_s"]["alias tables"] = tableSeconds;
+      rec["settle_frames"] = gi.settleFrames();
+      // Steady state at the scene's lights (the measured frames kept blending with a = 1 - w).
+      const std::vector<glm::vec3> h = gi.readIrradiance();
+      const auto [mean, worst] = patchError(h, exact);
+      rec["rel_error_mean"] = mean;
+      rec["rel_error_max"] = worst;
+      rec["rel_error_energy"] = energyError(h, exact, b.patches);
+      addAccuracy(s, r, direct, rec);
+      // Flicker: 8 more steady frames; mean over frames of sum |lum(H_t - H_t-1)| / sum lum H_t (area-weighted).
+      passes::FrameParams f = s.frame;
+      f.forceGi = true;
+      std::vector<glm::vec3> previous = h;
+      double flicker = 0;
+      for (int k = 0; k < 8; ++k) {
+        r.renderOffscreen(f, small, false);
+        const std::vector<glm::vec3> now = gi.readIrradiance();
+        flicker += energyError(now, previous, b.patches) / 8;  // |now - previous| / |previous|
+        previous = now;
+      }
+      rec["flicker"] = flicker;
+      // Lag: the lights jump; frames as a user runs them (the pass runs while it settles).
+      f.forceGi = false;
+      f.lights = jumped;
+      std::vector<double> lag;
+      for (uint32_t k = 0; k < 16; ++k) {
+        r.renderOffscreen(f, small, false);
+        lag.push_back(energyError(gi.readIrradiance(), exactJumped, b.patches));
+      }
+      f.forceGi = true;  // its steady-state error at the new lights: the mean of 8 blended frames
+      double steady = 0;
+      for (int k = 0; k < 8; ++k) {
+        r.renderOffscreen(f, small, false);
+        steady += energyError(gi.readIrradiance(), exactJumped, b.patches) / 8;
+      }
+      uint32_t lagFrames = 0;
+      while (lagFrames < lag.size() && lag[lagFrames] > 2 * steady) ++lagFrames;
+      rec["lag_frames"] = lagFrames + 1;  // the jump's own frame is frame 1
+      rec["lag_error"] = lag;             // per frame after the jump
+      rec["steady_error"] = steady;
+      // A smoothly moving light: the error of every frame against that frame's exact gather.
+      f.forceGi = false;
+      double moving = 0, movingMax = 0;
+      for (uint32_t k = 0; k < kMovingFrames; ++k) {
+        f.lights = movedLights(s.frame.lights, bounds, std::sin(2.0 * M_PI * k / 128.0));
+        r.renderOffscreen(f, small, false);
+        const double e = energyError(gi.readIrradiance(), exactMoving[k], b.patches);
+        if (k >= 4) moving += e / (kMovingFrames - 4), movingMax = std::max(movingMax, e);
+      }
+      rec["moving_error"] = moving;
+      rec["moving_error_max"] = movingMax;
+      std::printf("  temporal    Q=%-3u w=%.3g    gi %7.3f ms  frame %7.3f ms", q, w, t.giMs, t.frameMs);
+      if (rec.contains("ssim"))
+        std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());
+      std::printf("  lag %u  flicker %.4f%%  error %.3f%% (moving %.3f%%)\n", lagFrames + 1, 100 * flicker,
+                  100 * steady, 100 * moving);
+      out["records"].push_back(rec);
+    }
 }
 
 void sweepScene(const vk::Context& ctx, const Options& o, const std::string& name, json& out,
@@ -267,15 +419,28 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       base["resolution"] = {s.extent.width, s.extent.height};
       base["frames"] = o.frames;
       std::vector<glm::vec3> b0;  // the scene's primary radiosity, from the first GPU run
+      // What the temporal method samples: the block16 matrix of the largest K (inf first), and
+      // its exact gather at the scene's lights.
+      const int temporalK = *std::max_element(o.bounces.begin(), o.bounces.end(), [](int a, int c) {
+        return (a < 0 ? 1000 : a) < (c < 0 ? 1000 : c);
+      });
+      bake::CompressedMatrix temporalMatrix;
+      std::vector<glm::vec3> temporalExact;
       std::map<int, double> mbMs, iterMs;
+      double temporalMs = 0;
       double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0;
       for (int K : o.bounces) {
         if (g_interrupted) throw bake::Cancelled();
         bake::TransportStats ts;
         std::vector<bake::DenseRGB> T = bake::transportMatrices(b.formFactors, albedo, {K}, o.jobs, progress, &ts);
         bar.finish();
-        for (bake::Compression c : o.compressions) {
-          if (!wants(o, "multibounce")) break;
+        std::vector<bake::Compression> compressions = wants(o, "multibounce") ? o.compressions
+                                                                                : std::vector<bake::Compression>{};
+        const bool forTemporal = wants(o, "temporal") && K == temporalK;
+        if (forTemporal && std::find(compressions.begin(), compressions.end(), bake::Compression::Block16) ==
+                               compressions.end())
+          compressions.push_back(bake::Compression::Block16);  // measured, even if not asked for
+        for (bake::Compression c : compressions) {
           b.params.bounces = K;
           b.params.compression = c;
           double compressSeconds = 0;
@@ -323,6 +488,10 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             rec["matrix_bytes"] = T[0].bytes();
           }
           addAccuracy(s, r, direct, rec);
+          if (forTemporal && c == bake::Compression::Block16) {
+            temporalMatrix = b.matrix;
+            temporalExact = r.radiosity()->readIrradiance();
+          }
           std::printf("  multibounce K=%-3s %-7s gi %7.3f ms  frame %7.3f ms", bake::bouncesName(K).c_str(),
                       bake::compressionName(c).c_str(), t.giMs, t.frameMs);
           if (rec.contains("ssim"))
@@ -351,6 +520,21 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
           out["records"].push_back(rec);
         }
       }
+      if (!temporalExact.empty()) {
+        b.params.bounces = temporalK;
+        b.params.compression = bake::Compression::Block16;
+        b.matrix = std::move(temporalMatrix);
+        b.dense = {};
+        json tb = base;
+        tb["params"] = {{"patches", n}, {"target_patches", target}, {"rays_per_patch", rays},
+                        {"bounces", temporalK < 0 ? json("inf") : json(temporalK)}, {"compression", "block16"}};
+        tb["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}};
+        sweepTemporal(ctx, s, render, b, temporalExact, direct, tb, out, progress, bar);
+        for (const json& r : out["records"])
+          if (r["method"] == "temporal" && r["params"]["Q"] == 32 && r["params"]["patches"] == n &&
+              r["params"]["rays_per_patch"] == rays && r["scene"] == s.label && mbMs.count(temporalK))
+            temporalMs = r["gi_ms"].get<double>();
+      }
       json sum;
       sum["scene"] = s.label;
       sum["patches"] = n;
@@ -358,6 +542,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       if (mbMs.count(1) && mbMs.count(8)) sum["multibounce_k8_over_k1"] = mbMs[8] / mbMs[1];
       if (mbMs.count(2) && mbMs.count(8)) sum["multibounce_k8_over_k2"] = mbMs[8] / mbMs[2];
       if (mbMs.count(3) && iterMs.count(3)) sum["iterative_k3_over_multibounce_k3"] = iterMs[3] / mbMs[3];
+      if (temporalMs > 0) sum["multibounce_over_temporal_q32"] = mbMs[temporalK] / temporalMs;
       if (compressedBytes > 0) {
         sum["compression_ratio_inf"] = denseBytes / compressedBytes;
         sum["compressed_rel_error_mean_inf"] = errMean;

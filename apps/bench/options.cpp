@@ -10,7 +10,7 @@
 namespace bounce::bench {
 namespace {
 
-const std::vector<std::string> kMethods = {"multibounce", "iterative"};
+const std::vector<std::string> kMethods = {"multibounce", "iterative", "temporal"};
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -35,8 +35,9 @@ std::string methodList() {
 const char* usage() {
   return R"(bench - the accuracy-vs-time sweep of bounce's GI methods
 
-usage: bench [--scene cornell-box|sponza|PATH[,...]] [--methods multibounce,iterative]
+usage: bench [--scene cornell-box|sponza|PATH[,...]] [--methods multibounce,iterative,temporal]
              [--patches N,...] [--rays N,...] [--bounces K,...|inf] [--compression LIST]
+             [--samples Q,...] [--blend w,...]
              [--frames N] [--size WxH] [--jobs N] [--quick]
              [--reference-spp N] [--reference-cache DIR] [--no-reference]
              --json FILE [--csv FILE] [--report DIR]
@@ -54,10 +55,15 @@ and settings.
   --bounces        multi-bounce K values, inf = infinitely many (default 1,2,3,5,8,inf);
                    the iterative gather runs the finite ones
   --compression    block16, block8, none (default block16,none)
+  --samples        temporal: alias-table samples Q per patch per frame (default 8,16,32,64,128)
+  --blend          temporal: history weight w (default 0.9)
+                   The temporal method samples the block16 matrix of the largest K (inf if
+                   given); it also records the lag after a light jump, the flicker under
+                   static light and the error along a smoothly moving light.
   --frames         timed frames per configuration (default 9; the median is recorded)
   --size           image size (default: Cornell 512x512, other scenes 1280x720)
   --quick          one patch count (the first; Cornell 1024), 1024 rays, bounces 1,3,8,inf,
-                   5 frames, a 512-spp (Cornell) or 64-spp reference: a few minutes on 2 cores
+                   Q 8,32, 5 frames, a 512-spp (Cornell) or 64-spp reference: a few minutes on 2 cores
   --reference-spp  samples per pixel of the reference (default Cornell 1024, others 256)
   --reference-cache  where references are kept (default out/reference-cache)
   --no-reference   timings only (no accuracy fields)
@@ -100,6 +106,12 @@ Options parseOptions(const std::vector<std::string>& args) {
     } else if (a == "--compression") {
       o.compressions.clear();
       for (const std::string& c : split(value())) o.compressions.push_back(bake::parseCompression(c));
+    } else if (a == "--samples") {
+      o.samples.clear();
+      for (const std::string& q : split(value())) o.samples.push_back(cli::number<uint32_t>(a, q, 1, 256));
+    } else if (a == "--blend") {
+      o.blends.clear();
+      for (const std::string& w : split(value())) o.blends.push_back(cli::number<float>(a, w, 0.0f, 0.999f));
     } else if (a == "--frames") {
       framesGiven = true;
       o.frames = positive(value(), 10000);
@@ -128,6 +140,8 @@ Options parseOptions(const std::vector<std::string>& args) {
                         : std::vector<int>{1, 2, 3, 5, 8, bake::kInfiniteBounces};
   if (o.rays.empty()) o.rays = o.quick ? std::vector<uint32_t>{1024} : std::vector<uint32_t>{256, 1024};
   if (o.quick && !framesGiven) o.frames = 5;
+  if (o.samples.empty()) o.samples = o.quick ? std::vector<uint32_t>{8, 32} : std::vector<uint32_t>{8, 16, 32, 64, 128};
+  if (o.blends.empty()) throw Error("--blend: no value given");
   return o;
 }
 

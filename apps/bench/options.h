@@ -11,11 +11,13 @@ namespace bounce::bench {
 
 struct Options {
   std::vector<std::string> scenes = {"cornell-box"};  // cornell-box | sponza | glTF path
-  std::vector<std::string> methods = {"multibounce", "iterative"};
+  std::vector<std::string> methods = {"multibounce", "iterative", "temporal"};
   std::vector<uint32_t> patches;  // target patch counts; empty: per scene (patchTargets)
   std::vector<uint32_t> rays;     // rays per patch; empty: {256, 1024} ({1024} with --quick)
   std::vector<int> bounces;       // empty: 1 2 3 5 8 inf (quick: 1 3 8 inf); kInfiniteBounces = inf
   std::vector<bake::Compression> compressions = {bake::Compression::Block16, bake::Compression::None};
+  std::vector<uint32_t> samples;  // temporal Q; empty: 8 16 32 64 128 (quick: 8 32)
+  std::vector<float> blends = {0.9f};  // temporal w
   uint32_t frames = 9;            // timed frames per configuration (median)
   uint32_t width = 0, height = 0;  // 0: per scene (Cornell 512x512, others 1280x720)
   bool quick = false;

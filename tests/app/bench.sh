@@ -17,7 +17,7 @@ for key in '"bounce_version"' '"device"' '"cpu"' '"records"' '"summary"' '"metho
     '"method": "iterative"' '"gi_ms"' '"frame_ms"' '"pass_ms"' '"gi bounce 3"' '"gi_bytes"' '"bake_s"' \
     '"rel_error_mean"' '"rel_error_energy"' '"compression_ratio_inf"' '"iterative_k3_over_multibounce_k3"' \
     '"bounces": "inf"' '"ssim"' '"ssim_indirect"' '"psnr"' '"rel_mse"' '"ssim_direct"' '"pareto": true' \
-    '"references"'; do
+    '"references"' '"method": "temporal"' '"lag_frames"' '"flicker"' '"multibounce_over_temporal_q32"'; do
   grep -q "$key" "$json" || { echo "bench.json lacks $key"; exit 1; }
 done
 # Every SSIM is a number in (0, 1]: a harness that stopped comparing would write 1 or nothing.
@@ -25,7 +25,17 @@ python3 - "$json" <<'PY'
 import json, sys
 doc = json.load(open(sys.argv[1]))
 recs = doc["records"]
-assert len(recs) == 11, len(recs)   # K 1,3,8,inf x (block16, none) + iterative K 1,3,8
+# K 1,3,8,inf x (block16, none) + iterative K 1,3,8 + temporal Q 8, 32 (on block16 K=inf)
+assert len(recs) == 13, len(recs)
+temporal = [r for r in recs if r["method"] == "temporal"]
+assert [r["params"]["Q"] for r in temporal] == [8, 32], temporal
+for r in temporal:
+    assert r["params"]["bounces"] == "inf" and r["params"]["compression"] == "block16"
+    assert 1 <= r["lag_frames"] <= 16 and len(r["lag_error"]) == 16
+    assert r["flicker"] > 0 and r["steady_error"] > 0 and r["moving_error"] > 0
+    assert 0 < r["alias_table_bytes"] < r["matrix_bytes"]
+# More samples, less error (Q 32 against 8: about half; a broken estimator would not scale).
+assert temporal[1]["steady_error"] < 0.8 * temporal[0]["steady_error"], temporal
 for r in recs:
     for k in ("ssim", "ssim_indirect", "ssim_linear", "ssim_indirect_linear", "ssim_direct"):
         assert 0.0 < r[k] <= 1.0, (k, r[k])
@@ -41,7 +51,7 @@ for a in front:   # no Pareto record is dominated by another record
 PY
 csv="$out/bench.csv"
 head -1 "$csv" | grep -q '^scene,method,patches,.*,gi_ms,frame_ms,gi_bytes,.*,ssim,.*,ssim_indirect,'
-test "$(wc -l < "$csv")" -eq 12
+test "$(wc -l < "$csv")" -eq 14
 html="$out/report/index.html"
 for key in '<svg' 'Pareto front' 'full image SSIM' 'indirect-only SSIM' 'reference.png' '_error.png' '<table'; do
   grep -q "$key" "$html" || { echo "index.html lacks $key"; exit 1; }
