@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "engine/error.h"
@@ -25,13 +26,36 @@ glm::vec3 anyPerpendicular(glm::vec3 d) {
 
 }  // namespace
 
+glm::vec2 areaShadowSample(uint32_t k, uint32_t n) {
+  if (n <= 1) return glm::vec2(0);
+  uint32_t bits = 0;
+  while ((1u << bits) < n) ++bits;
+  uint32_t r = k;  // the bits of k reversed within `bits` bits: the radical inverse in base 2
+  r = ((r >> 1) & 0x55555555u) | ((r & 0x55555555u) << 1);
+  r = ((r >> 2) & 0x33333333u) | ((r & 0x33333333u) << 2);
+  r = ((r >> 4) & 0x0F0F0F0Fu) | ((r & 0x0F0F0F0Fu) << 4);
+  r = ((r >> 8) & 0x00FF00FFu) | ((r & 0x00FF00FFu) << 8);
+  r = (r >> 16) | (r << 16);
+  r >>= 32 - bits;
+  return glm::vec2((float(k) + 0.5f) / float(n), (float(r) + 0.5f) / float(n)) * 2.0f - 1.0f;
+}
+
 LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bounds& bounds,
                        const ShadowSettings& settings) {
   if (lights.size() > BOUNCE_MAX_LIGHTS)
     throw Error("the scene has " + std::to_string(lights.size()) + " lights; bounce shades at most " +
                 std::to_string(BOUNCE_MAX_LIGHTS));
+  const uint32_t areaSamples = settings.areaSamples;
+  if (areaSamples < 1 || areaSamples > kMaxAreaSamples || (areaSamples & (areaSamples - 1)))
+    throw Error("shadow settings: areaSamples " + std::to_string(areaSamples) + " is not a power of two in 1.." +
+                std::to_string(kMaxAreaSamples));
   LightSetup out;
+  out.cubeSize = settings.cubeSize;
+  if (areaSamples > 1)
+    for (const scene::Light& l : lights)
+      if (l.type == scene::LightType::Area) out.cubeSize = std::min(settings.cubeSize, settings.areaCubeSize);
   const float diag = std::max(bounds.diagonal(), 1e-6f);
+  uint32_t cubeLights = 0;
   for (const scene::Light& l : lights) {
     gpu::GpuLight g{};
     int type = BOUNCE_LIGHT_POINT;
@@ -52,23 +76,46 @@ LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bou
     const float farPlane = l.range > 0 ? l.range : 2.0f * (diag + glm::length(l.position - bounds.centre()));
     const float nearPlane = std::max(1e-3f * diag, 1e-6f);
     const bool cube = l.type == scene::LightType::Point || l.type == scene::LightType::Area;
-    if (cube && out.cubeCount < BOUNCE_MAX_SHADOW_CUBES) {
+    const uint32_t cubes = l.type == scene::LightType::Area ? areaSamples : 1;
+    if (cube && cubeLights < BOUNCE_MAX_SHADOW_CUBES && out.cubeCount + cubes <= kMaxShadowCubeMaps) {
       const glm::mat4 proj = glm::perspectiveRH_ZO(glm::radians(90.0f), 1.0f, nearPlane, farPlane);
-      for (int f = 0; f < 6; ++f)
-        out.cubeFaceViewProj.push_back(proj * glm::lookAtRH(l.position, l.position + kFaceForward[f], kFaceUp[f]));
-      g.cone.z = float(out.cubeCount++);
+      for (uint32_t k = 0; k < cubes; ++k) {
+        const glm::vec2 st = areaShadowSample(k, cubes);
+        const glm::vec3 c = l.position + st.x * l.extentU + st.y * l.extentV;
+        for (int f = 0; f < 6; ++f)
+          out.cubeFaceViewProj.push_back(proj * glm::lookAtRH(c, c + kFaceForward[f], kFaceUp[f]));
+      }
+      g.cone.z = float(out.cubeCount);
       g.cone.w = BOUNCE_SHADOW_CUBE;
-      const float texel = 2.0f / float(settings.cubeSize);  // face spans [-1,1] at unit distance
+      g.extentU.w = float(cubes);
+      out.cubeCount += cubes;
+      ++cubeLights;
+      const float texel = 2.0f / float(out.cubeSize);  // face spans [-1,1] at unit distance
       g.shadowParams = glm::vec4(nearPlane, farPlane, 1.5e-3f * diag, texel);
     } else if (!cube && out.mapCount < BOUNCE_MAX_SHADOW_2D) {
       glm::mat4 viewProj;
       float worldTexel;
       if (l.type == scene::LightType::Directional) {
+        // Orthographic over the bounds' corners as the light sees them: tighter than the
+        // bounding sphere (a long, flat scene like Sponza gets about twice the texels).
         const glm::vec3 c = bounds.centre();
         const float r = 0.5f * diag;
         const glm::mat4 view = glm::lookAtRH(c - dir * r * 2.0f, c, anyPerpendicular(dir));
-        viewProj = glm::orthoRH_ZO(-r, r, -r, r, 0.0f, 4.0f * r) * view;
-        worldTexel = 2.0f * r / float(settings.mapSize);
+        glm::vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+        for (int k = 0; k < 8; ++k) {
+          const glm::vec3 corner((k & 1) ? bounds.max.x : bounds.min.x, (k & 2) ? bounds.max.y : bounds.min.y,
+                                 (k & 4) ? bounds.max.z : bounds.min.z);
+          const glm::vec3 v = bounds.empty() ? c : glm::vec3(view * glm::vec4(corner, 1.0f));
+          lo = glm::min(lo, v);
+          hi = glm::max(hi, v);
+        }
+        // A margin of a few texels keeps casters on the border inside; depth: the view looks
+        // down -z, so distances are -z.
+        const glm::vec2 margin = 4.0f * glm::max(glm::vec2(hi - lo), glm::vec2(1e-6f * diag)) / float(settings.mapSize);
+        lo -= glm::vec3(margin, 0.01f * r);
+        hi += glm::vec3(margin, 0.01f * r);
+        viewProj = glm::orthoRH_ZO(lo.x, hi.x, lo.y, hi.y, std::max(0.0f, -hi.z), -lo.z) * view;
+        worldTexel = std::max(hi.x - lo.x, hi.y - lo.y) / float(settings.mapSize);
       } else {
         const float fov = std::clamp(2.0f * l.outerConeAngle + 0.1f, 0.1f, 3.0f);
         viewProj = glm::perspectiveRH_ZO(fov, 1.0f, nearPlane, farPlane) *
@@ -79,7 +126,11 @@ LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bou
       g.shadowMatrix = viewProj;
       g.cone.z = float(out.mapCount++);
       g.cone.w = BOUNCE_SHADOW_2D;
-      g.shadowParams = glm::vec4(0, 0, 1.5f * worldTexel, 1.0f / float(settings.mapSize));
+      // Normal offset: a quarter texel. Acne is kept off by the casters' slope-scaled depth
+      // bias; a larger offset lets light leak through thin casters and the curved undersides
+      // of Sponza's arches (1.5 texels: direct-image SSIM against the path tracer 0.961, 0.25:
+      // 0.974 at 4096).
+      g.shadowParams = glm::vec4(0, 0, 0.25f * worldTexel, 1.0f / float(settings.mapSize));
     }
     out.lights.push_back(g);
   }
@@ -88,8 +139,13 @@ LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bou
 
 ShadowMaps::ShadowMaps(const vk::Context& ctx, const render::GpuScene& scene, const ShadowSettings& settings)
     : ctx_(ctx), scene_(scene), settings_(settings) {
-  if (settings.cubeSize < 16 || settings.cubeSize > 8192 || settings.mapSize < 16 || settings.mapSize > 16384)
+  if (settings.cubeSize < 16 || settings.cubeSize > 8192 || settings.mapSize < 16 || settings.mapSize > 16384 ||
+      settings.areaCubeSize < 16 || settings.areaCubeSize > 8192)
     throw Error("shadow map sizes must be within 16..8192 (cube) and 16..16384 (2D)");
+  if (settings.areaSamples < 1 || settings.areaSamples > kMaxAreaSamples ||
+      (settings.areaSamples & (settings.areaSamples - 1)))
+    throw Error("shadow settings: areaSamples " + std::to_string(settings.areaSamples) +
+                " is not a power of two in 1.." + std::to_string(kMaxAreaSamples));
   vk::GraphicsPipelineDesc d;
   d.vertexSpirv = spv_shadow_vert;
   d.pushConstantBytes = sizeof(gpu::ShadowPush);
@@ -117,7 +173,7 @@ void ShadowMaps::ensureImages(const LightSetup& lights) {
   // Without lights of a kind, a 1x1 placeholder keeps the forward pass's bindings valid.
   const uint32_t cubeLayers = 6 * std::max(lights.cubeCount, 1u);
   const uint32_t mapLayers = std::max(lights.mapCount, 1u);
-  const uint32_t cubeSize = lights.cubeCount ? settings_.cubeSize : 1;
+  const uint32_t cubeSize = lights.cubeCount ? lights.cubeSize : 1;
   const uint32_t mapSize = lights.mapCount ? settings_.mapSize : 1;
   auto layerViews = [&](const vk::Image& img, uint32_t layers, std::vector<VkImageView>& views) {
     for (VkImageView v : views) vkDestroyImageView(ctx_.device(), v, nullptr);

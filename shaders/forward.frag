@@ -27,7 +27,12 @@ void main() {
   if ((material.flags.x & BOUNCE_MATERIAL_MASK) != 0u && albedo.a < material.emissive.w) discard;
   vec3 n = normalize(vNormal);
   if (!gl_FrontFacing) n = -n;
-  vec3 irradiance = directIrradiance(vPosition, n) + vIndirect;  // vIndirect is 0 when indirect is off
+  // The triangle's own normal (derivatives within a primitive are of its plane), towards the eye.
+  vec3 ng = cross(dFdx(vPosition), dFdy(vPosition));
+  float len = length(ng);
+  ng = len > 0.0 ? ng / len : n;
+  if (dot(ng, frame.cameraPosition.xyz - vPosition) < 0.0) ng = -ng;
+  vec3 irradiance = directIrradiance(vPosition, n, ng) + vIndirect;  // vIndirect is 0 when indirect is off
   vec3 radiance = albedo.rgb / kPi * irradiance + material.emissive.rgb;
   outColor = vec4(radiance, 1.0);
 }

@@ -93,6 +93,42 @@ inline glm::vec3 textureColour(const scene::Texture& t, glm::vec2 uv) {
   return c;
 }
 
+// The mip chain the GPU builds for a texture (engine/vk: each level a linear blit of the one
+// above, w / 2 x h / 2 at least 1): 2x2 box filter of sRGB-decoded colour (alpha as is),
+// re-encoded to 8 bits as the _SRGB format stores it. levels[0] is the texture itself.
+std::vector<scene::Texture> mipChain(const scene::Texture& t) {
+  std::vector<scene::Texture> levels;
+  uint32_t count = 0;
+  for (uint32_t w = t.width, h = t.height; w > 1 || h > 1; w = std::max(1u, w / 2), h = std::max(1u, h / 2)) ++count;
+  levels.reserve(count);
+  const float* lut = srgbTable().v;
+  const scene::Texture* above = &t;
+  while (above->width > 1 || above->height > 1) {
+    scene::Texture next;
+    next.width = std::max(1u, above->width / 2);
+    next.height = std::max(1u, above->height / 2);
+    next.rgba8.resize(size_t(next.width) * next.height * 4);
+    for (uint32_t y = 0; y < next.height; ++y)
+      for (uint32_t x = 0; x < next.width; ++x) {
+        const uint32_t x0 = std::min(2 * x, above->width - 1), x1 = std::min(2 * x + 1, above->width - 1);
+        const uint32_t y0 = std::min(2 * y, above->height - 1), y1 = std::min(2 * y + 1, above->height - 1);
+        const uint8_t* p[4] = {&above->rgba8[(size_t(y0) * above->width + x0) * 4],
+                               &above->rgba8[(size_t(y0) * above->width + x1) * 4],
+                               &above->rgba8[(size_t(y1) * above->width + x0) * 4],
+                               &above->rgba8[(size_t(y1) * above->width + x1) * 4]};
+        uint8_t* out = &next.rgba8[(size_t(y) * next.width + x) * 4];
+        for (int k = 0; k < 3; ++k) {
+          const float linear = 0.25f * (lut[p[0][k]] + lut[p[1][k]] + lut[p[2][k]] + lut[p[3][k]]);
+          out[k] = uint8_t(std::lround(255.0f * std::clamp(colour::srgbEncodeIec(linear), 0.0f, 1.0f)));
+        }
+        out[3] = uint8_t((int(p[0][3]) + p[1][3] + p[2][3] + p[3][3] + 2) / 4);
+      }
+    levels.push_back(std::move(next));
+    above = &levels.back();  // levels reserved below: the pointer stays valid
+  }
+  return levels;
+}
+
 inline float textureAlpha(const scene::Texture& t, glm::vec2 uv) {
   const Footprint f = footprint(t, uv);
   const uint8_t* p = t.rgba8.data();
@@ -165,6 +201,7 @@ struct MaterialInfo {
   glm::vec3 factor{1};
   float alphaFactor = 1;
   const scene::Texture* texture = nullptr;  // null: factor only
+  const std::vector<scene::Texture>* mips = nullptr;  // the texture's levels 1, 2, ...
   glm::vec3 emissive{0};
   bool mask = false;
   float cutoff = 0.5f;
@@ -187,6 +224,7 @@ struct PathTracer::Impl {
   RTCScene rtc = nullptr;
   std::vector<Geom> geoms;
   std::vector<MaterialInfo> materials;
+  std::vector<std::vector<scene::Texture>> mips;  // per scene texture: levels 1, 2, ...
   std::vector<glm::vec3> triangleNormal;  // unit geometric normal of the front (CCW) face
 
   explicit Impl(const scene::Scene& s) : scene(s) {}
@@ -198,6 +236,19 @@ struct PathTracer::Impl {
   glm::vec2 uvAt(uint32_t tri, float u, float v) const {
     const uint32_t* idx = &scene.indices[size_t(tri) * 3];
     return (1 - u - v) * scene.vertices[idx[0]].uv + u * scene.vertices[idx[1]].uv + v * scene.vertices[idx[2]].uv;
+  }
+
+  // Trilinear between the two mip levels around lod (<= 0: level 0 bilinear, the GPU's
+  // magnification filter).
+  static glm::vec3 filteredColour(const MaterialInfo& m, glm::vec2 uv, float lod) {
+    if (!(lod > 0) || !m.mips || m.mips->empty()) return textureColour(*m.texture, uv);
+    lod = std::min(lod, float(m.mips->size()));
+    const uint32_t l0 = uint32_t(lod);
+    const float f = lod - float(l0);
+    auto level = [&](uint32_t l) -> const scene::Texture& { return l == 0 ? *m.texture : (*m.mips)[l - 1]; };
+    const glm::vec3 c0 = textureColour(level(l0), uv);
+    if (f <= 0 || l0 >= m.mips->size()) return c0;
+    return c0 * (1 - f) + textureColour(level(l0 + 1), uv) * f;
   }
 
   // Alpha test of MASK materials, as the forward and shadow shaders do it.
@@ -239,7 +290,13 @@ struct PathTracer::Impl {
     bool areaLight;
   };
 
-  Hit shade(const RTCRayHit& rh) const {
+  // Screen-space texture footprint of a camera ray: the directions of the rays through the
+  // next pixel to the right and below (null for other rays: level 0, as before).
+  struct PixelDifferentials {
+    glm::vec3 dx, dy;
+  };
+
+  Hit shade(const RTCRayHit& rh, const PixelDifferentials* pixel = nullptr) const {
     const Geom& g = geoms[rh.hit.geomID];
     const uint32_t tri = g.firstTriangle + rh.hit.primID;
     const uint32_t* idx = &scene.indices[size_t(tri) * 3];
@@ -256,7 +313,32 @@ struct PathTracer::Impl {
     h.ns = len > 1e-20f && std::isfinite(len) ? (front ? ns : -ns) / len : h.ng;
     const MaterialInfo& m = materials[g.material];
     h.albedo = m.factor;
-    if (m.texture) h.albedo *= textureColour(*m.texture, w * a.uv + u * b.uv + v * c.uv);
+    if (m.texture) {
+      const glm::vec2 uv = w * a.uv + u * b.uv + v * c.uv;
+      float lod = 0;
+      if (pixel) {
+        // Like the GPU's implicit derivatives: the uv where the neighbouring pixels' rays meet
+        // the triangle's plane, minus this one, in texels; lambda = log2 of the longer
+        // (isotropic filtering, as the engine's sampler has no anisotropy).
+        const glm::vec3 o(rh.ray.org_x, rh.ray.org_y, rh.ray.org_z);
+        const glm::vec3 e1 = b.position - a.position, e2 = c.position - a.position;
+        const float d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
+        const float det = d00 * d11 - d01 * d01;
+        auto uvAlong = [&](glm::vec3 d) {
+          const float denom = glm::dot(d, n);
+          if (!(std::abs(denom) > 1e-12f) || !(std::abs(det) > 0)) return uv;
+          const glm::vec3 x = o + d * (glm::dot(h.p - o, n) / denom) - a.position;
+          const float d20 = glm::dot(x, e1), d21 = glm::dot(x, e2);
+          const float bv = (d11 * d20 - d01 * d21) / det, bw = (d00 * d21 - d01 * d20) / det;
+          return (1 - bv - bw) * a.uv + bv * b.uv + bw * c.uv;
+        };
+        const glm::vec2 size(float(m.texture->width), float(m.texture->height));
+        const float rho = std::max(glm::length((uvAlong(pixel->dx) - uv) * size),
+                                   glm::length((uvAlong(pixel->dy) - uv) * size));
+        if (std::isfinite(rho) && rho > 1) lod = std::log2(rho);
+      }
+      h.albedo *= filteredColour(m, uv, lod);
+    }
     h.emission = front || m.doubleSided ? m.emissive : glm::vec3(0);
     h.areaLight = g.areaLight;
     return h;
@@ -313,6 +395,8 @@ struct Tracer {
     Rng rng;
     uint32_t bounce;
     uint32_t culled;  // back faces a camera ray passed through
+    uint32_t shadowRays, shadowVisible;  // the first hit's next-event shadow rays, and those unoccluded
+    glm::vec3 dx, dy;  // camera rays: the directions through the next pixel right and down
   };
   struct ShadowRef {
     uint32_t path;
@@ -369,6 +453,7 @@ struct Tracer {
       sc.shadows.emplace_back();
       setRay(sc.shadows.back(), origin, dir, 0.0f, tfar);
       sc.refs.push_back({index, path.bounce == 0, scale * l.radiance * (weight * cosSurface)});
+      if (path.bounce == 0) ++path.shadowRays;
     }
   }
 
@@ -408,7 +493,9 @@ struct Tracer {
           sc.next.push_back(index);
           continue;
         }
-        const PathTracer::Impl::Hit h = impl.shade(rh);
+        const PathTracer::Impl::PixelDifferentials pixel{path.dx, path.dy};
+        const PathTracer::Impl::Hit h =
+            impl.shade(rh, path.bounce == 0 && settings.textureFootprint ? &pixel : nullptr);
         if (path.bounce == 0) path.direct += h.emission;
         else if (!h.areaLight) path.indirect += path.beta * h.emission;  // area lights: counted by NEE
         if (!lights.empty() && h.albedo != glm::vec3(0)) lightSamples(h, index, path, sc);
@@ -446,6 +533,7 @@ struct Tracer {
           if (sc.shadows[k].tfar < 0) continue;  // -inf: occluded
           const ShadowRef& ref = sc.refs[k];
           (ref.direct ? sc.paths[ref.path].direct : sc.paths[ref.path].indirect) += ref.radiance;
+          if (ref.direct) ++sc.paths[ref.path].shadowVisible;
         }
       }
       sc.active.swap(sc.next);
@@ -466,13 +554,18 @@ PathTracer::PathTracer(const scene::Scene& scene) : impl_(std::make_unique<Impl>
   for (uint32_t i : scene.indices)
     if (i >= scene.vertices.size()) throw Error(source + ": vertex index " + std::to_string(i) + " out of range");
 
+  m.mips.resize(scene.textures.size());  // reserved: materials point into it
   for (const scene::Material& mat : scene.materials) {
     MaterialInfo mi;
     mi.factor = glm::vec3(mat.baseColorFactor);
     mi.alphaFactor = mat.baseColorFactor.a;
     if (mat.baseColorTexture >= 0 && size_t(mat.baseColorTexture) < scene.textures.size()) {
       const scene::Texture& t = scene.textures[mat.baseColorTexture];
-      if (t.width > 0 && t.height > 0 && t.rgba8.size() >= size_t(t.width) * t.height * 4) mi.texture = &t;
+      if (t.width > 0 && t.height > 0 && t.rgba8.size() >= size_t(t.width) * t.height * 4) {
+        mi.texture = &t;
+        mi.mips = &m.mips[size_t(mat.baseColorTexture)];
+        if (mi.mips->empty()) m.mips[size_t(mat.baseColorTexture)] = mipChain(t);
+      }
     }
     mi.emissive = mat.emissive;
     mi.mask = mat.alphaMode == scene::AlphaMode::Mask;
@@ -563,6 +656,7 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
   const size_t tiles = size_t(tilesX) * tilesY;
   std::vector<double> sum(pixels * 6, 0.0);  // direct rgb, indirect rgb
   std::vector<float> pass(pixels * 6);       // the pass in flight: committed when it completes
+  std::vector<uint32_t> shadowSum(pixels * 2, 0), shadowPass(pixels * 2);  // first-hit shadow rays, visible
   const float f = 1.0f / std::tan(0.5f * camera.yfov), aspect = float(W) / float(H);
   const glm::quat q = glm::normalize(camera.orientation);
 
@@ -603,10 +697,13 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
               const float len = glm::length(local);
               p.o = camera.position;
               p.d = q * (local / len);
+              p.dx = q * glm::normalize(local + glm::vec3(2.0f / float(W) * aspect / f, 0, 0));
+              p.dy = q * glm::normalize(local - glm::vec3(0, 2.0f / float(H) / f, 0));
               p.tnear = nearPlane_ * len;  // the near plane is a plane: farther off-axis
               p.beta = glm::vec3(1);
               p.direct = p.indirect = glm::vec3(0);
               p.bounce = p.culled = 0;
+              p.shadowRays = p.shadowVisible = 0;
               sc.paths.push_back(p);
             }
           tracer.trace(sc, c);
@@ -618,6 +715,8 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
                 direct = indirect = glm::vec3(0);
                 ++c.dropped;
               }
+              shadowPass[(size_t(y) * W + x) * 2] = sc.paths[i].shadowRays;
+              shadowPass[(size_t(y) * W + x) * 2 + 1] = sc.paths[i].shadowVisible;
               float* out = &pass[(size_t(y) * W + x) * 6];
               for (int k = 0; k < 3; ++k) {
                 out[k] = direct[k];
@@ -634,6 +733,7 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
     });
     if (aborted) break;  // a partial pass is dropped: every pixel keeps the same sample count
     for (size_t i = 0; i < pixels * 6; ++i) sum[i] += pass[i];
+    for (size_t i = 0; i < pixels * 2; ++i) shadowSum[i] += shadowPass[i];
     ++result.samples;
     result.paths += pixels;
     result.rays += rays;
@@ -653,6 +753,7 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
   result.full = image::ImageRGBA32F(W, H);
   result.direct = image::ImageRGBA32F(W, H);
   result.indirect = image::ImageRGBA32F(W, H);
+  result.visibility = image::ImageRGBA32F(W, H);
   const double inv = result.samples ? 1.0 / double(result.samples) : 0.0;
   for (size_t i = 0; i < pixels; ++i) {
     for (int k = 0; k < 3; ++k) {
@@ -662,6 +763,10 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
       result.full.pixels[i * 4 + k] = d + ind;
     }
     result.direct.pixels[i * 4 + 3] = result.indirect.pixels[i * 4 + 3] = result.full.pixels[i * 4 + 3] = 1.0f;
+    const uint32_t cast = shadowSum[i * 2], visible = shadowSum[i * 2 + 1];
+    const float v = cast ? float(double(visible) / double(cast)) : 1.0f;
+    for (int k = 0; k < 3; ++k) result.visibility.pixels[i * 4 + k] = v;
+    result.visibility.pixels[i * 4 + 3] = cast ? 1.0f : 0.0f;
   }
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

@@ -6,8 +6,10 @@
 //
 // What it computes (all radiometric quantities linear, scene units as the engine's):
 //  - Materials: Lambertian, albedo = baseColorFactor.rgb * bilinear texture colour (texels
-//    sRGB-decoded before filtering, REPEAT addressing, level 0 - the GPU's LINEAR sampler
-//    without mip-mapping) at the interpolated uv. MASK materials: texels with
+//    sRGB-decoded before filtering, REPEAT addressing) at the interpolated uv: for camera rays
+//    trilinear over the mip chain at the pixel's footprint, like the forward pass's sampler
+//    (PathTraceSettings::textureFootprint), at level 0 for bounce rays. Alpha tests (below)
+//    always use level 0. MASK materials: texels with
 //    baseColorFactor.a * texture alpha < alphaCutoff are transparent to every ray (the forward
 //    pass discards them, the shadow maps test them the same way). BLEND is shaded as opaque,
 //    as the engine does. Emission: Material::emissive (radiance), from the front face, or from
@@ -77,6 +79,12 @@ struct PathTraceSettings {
   uint64_t seed = 1;
   uint32_t jobs = 0;          // threads; 0: all cores
   bool jitter = false;        // false: rays through pixel centres (the rasteriser's samples)
+  // Camera-ray hits filter textures as the GPU does: trilinear between the mip levels of the
+  // pixel's footprint (lambda = log2 of the longer uv step to the next pixel right or down, in
+  // texels, found where those pixels' rays meet the hit triangle's plane), over the mip chain
+  // engine/vk builds (2x2 box filter of linear colour). Without it (and at every later bounce)
+  // textures are sampled bilinearly at level 0, which aliases where textures are minified.
+  bool textureFootprint = true;
 };
 
 // The render so far, after each completed pass (from the calling thread).
@@ -89,6 +97,11 @@ using ProgressFn = std::function<void(const PathTraceProgress&)>;
 
 struct PathTraceResult {
   image::ImageRGBA32F full, direct, indirect;  // linear radiance, alpha 1
+  // Per pixel, the fraction of the first hit's next-event shadow rays (all lights pooled, all
+  // samples) that reached their light, in R, G and B, alpha 1; where no shadow ray was cast
+  // (background, surfaces facing away from every light) RGB 1 and alpha 0. Where shadows are:
+  // tests use it to tell shadow boundaries from the rest of the image.
+  image::ImageRGBA32F visibility;
   uint32_t samples = 0;   // samples per pixel in the images (completed passes)
   bool cancelled = false;  // stopped by the cancel flag before settings.spp
   double seconds = 0;

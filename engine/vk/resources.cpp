@@ -141,7 +141,9 @@ Image::Image(const Context& c, VkFormat fmt, VkExtent2D ext, VkImageUsageFlags u
   BOUNCE_VK(vkBindImageMemory(c.device(), image, memory, 0));
   VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
   vi.image = image;
-  vi.viewType = cube ? VK_IMAGE_VIEW_TYPE_CUBE : (layerCount > 1 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D);
+  // More than one cube's layers: a cube array view (a CUBE view must have exactly 6 layers).
+  vi.viewType = cube ? (layerCount > 6 ? VK_IMAGE_VIEW_TYPE_CUBE_ARRAY : VK_IMAGE_VIEW_TYPE_CUBE)
+                     : (layerCount > 1 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D);
   vi.format = fmt;
   vi.subresourceRange = {aspectOf(fmt), 0, mipCount, 0, layerCount};
   BOUNCE_VK(vkCreateImageView(c.device(), &vi, nullptr, &view));

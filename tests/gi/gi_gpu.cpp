@@ -143,8 +143,8 @@ TEST_F(GiGpu, CompressedGatherWithinStatedBoundOfExactSolution) {
   std::printf("compressed gather vs exact: mean relative error %.4f %%\n", 100 * meanErr);
 }
 
-// B0 from the shadow maps vs Lambert's formula times ray-cast visibility of the light's centre
-// (what the cube shadow map encodes), per patch.
+// B0 from the shadow maps vs Lambert's formula times ray-cast visibility of the light's
+// stratified shadow points (what the cube shadow maps encode; test::areaVisibility), per patch.
 TEST_F(GiGpu, InjectionMatchesCpuDirectLight) {
   const Baked& b = cornellBake(bake::Compression::Block16);
   const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
@@ -163,10 +163,7 @@ TEST_F(GiGpu, InjectionMatchesCpuDirectLight) {
       const bake::PatchSample& s = ps.samples[i * ps.samplesPerPatch + k];
       const glm::dvec3 x = s.position, n = s.normal;
       if (glm::dot(glm::dvec3(light.direction), x - glm::dvec3(light.position)) <= 0) continue;  // behind it
-      const glm::dvec3 d = glm::dvec3(light.position) - x;
-      const double dist = glm::length(d);
-      if (test::hitsAny(source, x + n * 1e-2, d / dist, 1e-3, dist - 1e-2)) continue;
-      e += radiance * test::quadIrradiance(x, n, light);
+      e += radiance * test::quadIrradiance(x, n, light) * test::areaVisibility(source, x, n, light);
     }
     e /= double(ps.samplesPerPatch);
     const glm::dvec3 cpu = glm::dvec3(ps.patches[i].albedo) * e + glm::dvec3(ps.patches[i].emission);

@@ -67,13 +67,13 @@ TEST_F(CornellFrame, DirectLightMatchesCpuReferenceAwayFromShadowEdges) {
           return !hitsAny(scene_, p + s.normal * 1e-3, glm::normalize(toCam), 1e-3, glm::length(toCam));
         };
         // Away from shadow and silhouette edges: x and the points 12 mm around it agree on
-        // whether they see the light's centre and the camera.
+        // how much of the light they see (the visibility of its stratified shadow points,
+        // test::areaVisibility, as the shadow maps estimate it) and on seeing the camera.
         auto visible = [&](glm::dvec3 p) {
-          const glm::dvec3 d = glm::dvec3(light.position) - p;
-          return !hitsAny(scene_, p + s.normal * 1e-3, glm::normalize(d), 1e-3, glm::length(d) - 1e-3);
+          return test::areaVisibility(scene_, p, s.normal, light, passes::ShadowSettings{}.areaSamples, 1e-3);
         };
         if (!seen(x)) continue;
-        const bool v0 = visible(x);
+        const double v0 = visible(x);
         bool edge = false;
         for (int k = 0; k < 8 && !edge; ++k) {
           const double a = k * kPi / 4;
@@ -85,7 +85,7 @@ TEST_F(CornellFrame, DirectLightMatchesCpuReferenceAwayFromShadowEdges) {
         const double px = (clip.x / clip.w * 0.5 + 0.5) * W, py = (clip.y / clip.w * 0.5 + 0.5) * H;
         if (px < 2 || py < 2 || px > W - 3 || py > H - 3) continue;
         const float* pixel = &img.hdr.pixels[(size_t(py) * W + size_t(px)) * 4];
-        const glm::dvec3 expected = s.albedo / kPi * radiance * (v0 ? quadIrradiance(x, s.normal, light) : 0.0);
+        const glm::dvec3 expected = s.albedo / kPi * radiance * v0 * quadIrradiance(x, s.normal, light);
         const glm::dvec3 got(pixel[0], pixel[1], pixel[2]);
         for (int c = 0; c < 3; ++c) {
           const double err = std::abs(got[c] - expected[c]) / std::max(expected[c], 0.02 * radiance[c] * s.albedo[c]);
@@ -94,7 +94,8 @@ TEST_F(CornellFrame, DirectLightMatchesCpuReferenceAwayFromShadowEdges) {
                                << ": rendered " << got[c] << ", CPU reference " << expected[c];
         }
         ++compared;
-        (v0 ? lit : shadowed) += 1;
+        lit += v0 == 1.0;
+        shadowed += v0 == 0.0;
       }
   }
   EXPECT_GT(lit, 60);

@@ -8,6 +8,7 @@
 #include <glm/glm.hpp>
 
 #include "engine/scene/scene.h"
+#include "passes/shadow_maps.h"
 
 namespace bounce::test {
 
@@ -58,6 +59,28 @@ inline double quadIrradiance(glm::dvec3 x, glm::dvec3 n, const scene::Light& l) 
       sum += std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0)) * glm::dot(n, glm::normalize(axb));
   }
   return std::max(0.0, 0.5 * std::abs(sum));
+}
+
+// Visibility of an area light as the engine's shadow maps estimate it, by ray casting: the
+// light's `samples` stratified points (passes::areaShadowSample, one cube map each in the
+// engine), each weighted by its share of the unoccluded irradiance, cos_receiver cos_light /
+// r^2, as shaders/direct_light.glsl weights them. Rays leave x along n by `offset`.
+inline double areaVisibility(const scene::Scene& s, glm::dvec3 x, glm::dvec3 n, const scene::Light& l,
+                             uint32_t samples = passes::ShadowSettings{}.areaSamples, double offset = 1e-2) {
+  double sum = 0, weights = 0;
+  for (uint32_t k = 0; k < samples; ++k) {
+    const glm::dvec2 st = passes::areaShadowSample(k, samples);
+    const glm::dvec3 c = glm::dvec3(l.position) + st.x * glm::dvec3(l.extentU) + st.y * glm::dvec3(l.extentV);
+    const glm::dvec3 d = c - x;
+    const double d2 = std::max(glm::dot(d, d), 1e-20);
+    const double w =
+        std::max(glm::dot(n, d), 0.0) * std::max(-glm::dot(glm::normalize(glm::dvec3(l.direction)), d), 0.0) / (d2 * d2);
+    if (!(w > 0)) continue;
+    const double dist = std::sqrt(d2);
+    weights += w;
+    if (!hitsAny(s, x + n * offset, d / dist, 1e-3, dist - offset)) sum += w;
+  }
+  return weights > 0 ? sum / weights : 1.0;
 }
 
 }  // namespace bounce::test
