@@ -467,10 +467,6 @@ TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMat
   std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
   columnColour_ = storage(ctx, columns, "gi temporal column colours");
   rowWeight_ = storage(ctx, tables.rowWeight, "gi temporal row weights");
-  std::vector<float> columnLum(padded_, 0.0f);
-  const std::vector<float> lum = bake::columnLuminance(m);
-  std::copy(lum.begin(), lum.end(), columnLum.begin());
-  columnLum_ = storage(ctx, columnLum, "gi temporal column luminance");
   tables_ = storage(ctx, tables.entries, "gi temporal alias tables");
   gathered_ = zeroed(ctx, VkDeviceSize(padded_) * 16, "gi temporal y");
 
@@ -503,9 +499,9 @@ TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMat
     br = end;
   }
   const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-  prep_ = vk::createComputePipeline(ctx, spv_gi_temporal_prep_comp, computeBindings({S, S, S, S}),
+  prep_ = vk::createComputePipeline(ctx, spv_gi_temporal_prep_comp, computeBindings({S, S, S, S, S}),
                                     sizeof(gpu::GiTemporalPush), "gi temporal prep");
-  sample_ = vk::createComputePipeline(ctx, spv_gi_temporal_comp, computeBindings({S, S, S, S, S, S, S, S, S, S, S, S, S}),
+  sample_ = vk::createComputePipeline(ctx, spv_gi_temporal_comp, computeBindings({S, S, S, S, S, S, S, S, S, S, S}),
                                       sizeof(gpu::GiTemporalPush), "gi temporal");
   history_ = std::make_unique<fg::HistoryStore>();
 }
@@ -514,8 +510,8 @@ TemporalGather::~TemporalGather() = default;
 
 VkDeviceSize TemporalGather::bytes() const {
   VkDeviceSize total = 0;
-  for (const vk::Buffer* b : {&blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &columnLum_,
-                              &rowWeight_, &tables_, &gathered_})
+  for (const vk::Buffer* b : {&blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &rowWeight_,
+                              &tables_, &gathered_})
     if (*b) total += b->size;
   // The history: two copies each of B0 (with the control) and H.
   return total + 2 * (VkDeviceSize(padded_ + 1) * 16 + VkDeviceSize(padded_) * 16);
@@ -530,8 +526,9 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
   const uint32_t frame = frame_++;
   auto import = [&](const char* name, const vk::Buffer& b) { return graph.importBuffer(name, b.buffer, {b.size}); };
 
+  const fg::BufferHandle columnColour = import("gi temporal column colours", columnColour_);
   struct Prep {
-    fg::BufferHandle b0, previous, current, y;
+    fg::BufferHandle b0, previous, current, y, columnColour;
   };
   const auto& prep = graph.addPass<Prep>(
       "gi temporal prep",
@@ -540,6 +537,7 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
         d.previous = b.read(state.previous, fg::Access::StorageReadCompute);
         d.current = b.write(state.current, fg::Access::StorageWriteCompute);
         d.y = b.write(import("gi temporal y", gathered_), fg::Access::StorageWriteCompute);
+        d.columnColour = b.read(columnColour, fg::Access::StorageReadCompute);
       },
       [this, valid](const Prep& d, fg::PassContext& pc) {
         vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, prep_.pipeline);
@@ -548,6 +546,7 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
             .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.previous))
             .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.current))
             .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.y))
+            .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.columnColour))
             .push(ctx_, pc.cmd, prep_);
         gpu::GiTemporalPush push{};
         push.counts = glm::uvec4(n_, padded_, valid ? 1u : 0u, 0);
@@ -557,15 +556,12 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
       });
 
   struct Sample {
-    fg::BufferHandle rowStart, column, data, rowColour, columnColour, columnLum, rowWeight, tables, y, state, previous,
-        current, h;
+    fg::BufferHandle rowStart, column, data, rowColour, rowWeight, tables, y, state, previous, current, h;
   };
   const fg::BufferHandle rowStart = import("gi temporal block rows", blockRowStart_),
                          column = import("gi temporal block columns", blockColumn_),
                          data = import("gi temporal blocks", blockData_),
                          rowColour = import("gi temporal row colours", rowColour_),
-                         columnColour = import("gi temporal column colours", columnColour_),
-                         columnLum = import("gi temporal column luminance", columnLum_),
                          rowWeight = import("gi temporal row weights", rowWeight_),
                          tables = import("gi temporal alias tables", tables_);
   const auto& sample = graph.addPass<Sample>(
@@ -576,8 +572,6 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
         d.column = b.read(column, R);
         d.data = b.read(data, R);
         d.rowColour = b.read(rowColour, R);
-        d.columnColour = b.read(columnColour, R);
-        d.columnLum = b.read(columnLum, R);
         d.rowWeight = b.read(rowWeight, R);
         d.tables = b.read(tables, R);
         d.y = b.read(prep.y, R);
@@ -594,15 +588,13 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
               .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.column))
               .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.data), c.dataOffset, c.dataRange)
               .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.rowColour))
-              .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.columnColour))
-              .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.rowWeight))
-              .buffer(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.tables), c.tableOffset, c.tableRange)
-              .buffer(7, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.y))
-              .buffer(8, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.state))
-              .buffer(9, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.previous))
-              .buffer(10, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.current))
-              .buffer(11, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
-              .buffer(12, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.columnLum))
+              .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.rowWeight))
+              .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.tables), c.tableOffset, c.tableRange)
+              .buffer(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.y))
+              .buffer(7, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.state))
+              .buffer(8, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.previous))
+              .buffer(9, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.current))
+              .buffer(10, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
               .push(ctx_, pc.cmd, sample_);
           gpu::GiTemporalPush push{};
           push.counts = glm::uvec4(n_, blockSize_, c.firstRow, c.firstWord);

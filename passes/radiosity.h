@@ -74,8 +74,7 @@ class TemporalGather {
   uint32_t n_ = 0, padded_ = 0, blockSize_ = 0, frame_ = 0;
   float globalScale_ = 1;
   vk::Pipeline prep_, sample_;
-  vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_, columnLum_, rowWeight_, tables_,
-      gathered_;
+  vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_, rowWeight_, tables_, gathered_;
   std::vector<Chunk> chunks_;
   std::unique_ptr<fg::HistoryStore> history_;
 };

@@ -17,15 +17,13 @@ layout(set = 0, binding = 0, std430) readonly buffer RowStart { uint blockRowSta
 layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]; };
 layout(set = 0, binding = 2, std430) readonly buffer Data { uint blockData[]; };
 layout(set = 0, binding = 3, std430) readonly buffer RowColour { vec4 rowColour[]; };
-layout(set = 0, binding = 4, std430) readonly buffer ColumnColour { vec4 columnColour[]; };  // padded (0)
-layout(set = 0, binding = 5, std430) readonly buffer RowWeight { float rowWeight[]; };
-layout(set = 0, binding = 6, std430) readonly buffer Tables { uvec2 tables[]; };  // threshold, alias
-layout(set = 0, binding = 7, std430) readonly buffer Gathered { vec4 y[]; };      // padded
-layout(set = 0, binding = 8, std430) readonly buffer State { vec4 state[]; };     // control at P
-layout(set = 0, binding = 9, std430) readonly buffer Previous { vec4 hPrevious[]; };
-layout(set = 0, binding = 10, std430) writeonly buffer Current { vec4 hCurrent[]; };
-layout(set = 0, binding = 11, std430) writeonly buffer Irradiance { vec4 h[]; };
-layout(set = 0, binding = 12, std430) readonly buffer ColumnLum { float columnLum[]; };  // padded (0)
+layout(set = 0, binding = 4, std430) readonly buffer RowWeight { float rowWeight[]; };
+layout(set = 0, binding = 5, std430) readonly buffer Tables { uvec2 tables[]; };  // threshold, alias
+layout(set = 0, binding = 6, std430) readonly buffer Gathered { vec4 y[]; };      // padded, times column colours
+layout(set = 0, binding = 7, std430) readonly buffer State { vec4 state[]; };     // control at P
+layout(set = 0, binding = 8, std430) readonly buffer Previous { vec4 hPrevious[]; };
+layout(set = 0, binding = 9, std430) writeonly buffer Current { vec4 hCurrent[]; };
+layout(set = 0, binding = 10, std430) writeonly buffer Irradiance { vec4 h[]; };
 
 layout(push_constant) uniform Push { GiTemporalPush push; };
 
@@ -71,7 +69,7 @@ void main() {
       vec2 w0 = unpackHalf2x16(blockData[base]), w1 = unpackHalf2x16(blockData[base + 1u]),
            w2 = unpackHalf2x16(blockData[base + 2u]);
       vec3 scale = vec3(w0, w1.x), offset = vec3(w1.y, w2);
-      // The weights w of the row's B entries (alias_table.h): codes, block map, column luminance.
+      // The weights w of the row's B entries (alias_table.h): codes and block map.
       precise float S = (0.2126 * abs(scale.x) + 0.7152 * abs(scale.y)) + 0.0722 * abs(scale.z);
       precise float O = (0.2126 * abs(offset.x) + 0.7152 * abs(offset.y)) + 0.0722 * abs(offset.z);
       uint col0 = blockColumn[block] * B, codeWord = base + 3u + inBlock * (B / 4u);
@@ -86,8 +84,7 @@ void main() {
         precise float t = float(code) * inv255;
         precise float u = t * t;
         precise float shape = S * u + O * t;
-        precise float wv = columnLum[col0 + e] * shape;
-        total += wv;
+        total += shape;
       }
       if (!(total > 0.0)) continue;
       precise float target = float(r3 >> 8u) * (1.0 / 16777216.0) * total;
@@ -100,7 +97,7 @@ void main() {
         precise float t = float(code) * inv255;
         precise float u = t * t;
         precise float shape = S * u + O * t;
-        precise float wv = columnLum[col0 + e] * shape;
+        precise float wv = shape;
         cum += wv;
         bool positive = wv > 0.0;
         last = positive ? e : last;
@@ -114,13 +111,12 @@ void main() {
         pick = last;
         pickWeight = lastWeight;
       }
-      // The chosen entry, decoded exactly (its colour included).
+      // The chosen entry, decoded exactly (its column colour is in y).
       uint code = (codes[pick / 4u] >> (8u * (pick % 4u))) & 0xffu;
       precise float t = float(code) * inv255;
       precise float u = t * t;
       precise vec3 mapped = scale * u + offset * t;
-      precise vec3 factor = (rc * columnColour[col0 + pick].rgb) * g;
-      precise vec3 v = factor * mapped;
+      precise vec3 v = (rc * g) * mapped;
       acc += (v / pickWeight) * y[col0 + pick].rgb;
     }
     est = acc * (R / float(Q));

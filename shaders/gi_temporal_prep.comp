@@ -2,7 +2,8 @@
 // Temporal radiosity, once per frame before "gi temporal" (engine/bake/temporal.h): the
 // relative change r of the primary radiosity since the last temporal frame, the blend a of
 // this frame from it (the control law of temporal.h), and the vector the samples gather,
-// y = B0_t - (1 - a) B0_{t-1}. One workgroup: a reduction over all patches, then y.
+// y = (B0_t - (1 - a) B0_{t-1}) times the column colour factors (the samples decode entries
+// without them, like the gather). One workgroup: a reduction over all patches, then y.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
@@ -12,6 +13,7 @@ layout(set = 0, binding = 0, std430) readonly buffer Primary { vec4 b0[]; };    
 layout(set = 0, binding = 1, std430) readonly buffer Previous { vec4 previous[]; };  // history: B0, control
 layout(set = 0, binding = 2, std430) writeonly buffer Current { vec4 current[]; };   // history: B0, control
 layout(set = 0, binding = 3, std430) writeonly buffer Gathered { vec4 y[]; };        // padded
+layout(set = 0, binding = 4, std430) readonly buffer ColumnColour { vec4 columnColour[]; };  // padded (0)
 
 layout(push_constant) uniform Push { GiTemporalPush push; };
 
@@ -61,7 +63,7 @@ void main() {
   for (uint j = t; j < P; j += 256u) {
     vec3 b = j < n ? b0[j].rgb : vec3(0.0);
     vec3 p = history && j < n ? previous[j].rgb : vec3(0.0);
-    y[j] = vec4(history ? b - keep * p : b, 0.0);
+    y[j] = vec4((history ? b - keep * p : b) * columnColour[j].rgb, 0.0);
     current[j] = vec4(b, 0.0);
   }
 }

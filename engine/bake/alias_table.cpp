@@ -118,15 +118,7 @@ constexpr float kInv255 = 1.0f / 255.0f;
 
 }  // namespace
 
-std::vector<float> columnLuminance(const CompressedMatrix& m) {
-  std::vector<float> l(m.n);
-  for (uint32_t j = 0; j < m.n; ++j)
-    l[j] = lum(m.columnColour[size_t(j) * 4], m.columnColour[size_t(j) * 4 + 1], m.columnColour[size_t(j) * 4 + 2]);
-  return l;
-}
-
-void rowSliceWeights(const CompressedMatrix& m, const std::vector<float>& columnLum, uint64_t block, uint32_t row,
-                     float* weight) {
+void rowSliceWeights(const CompressedMatrix& m, uint64_t block, uint32_t row, float* weight) {
   const uint32_t B = m.blockSize;
   const uint32_t* words = m.blockData.data() + block * m.wordsPerBlock();
   const glm::vec2 w0 = glm::unpackHalf2x16(words[0]), w1 = glm::unpackHalf2x16(words[1]),
@@ -135,31 +127,27 @@ void rowSliceWeights(const CompressedMatrix& m, const std::vector<float>& column
   const float S = lum(w0.x, w0.y, w1.x), O = lum(w1.y, w2.x, w2.y);
   const uint32_t firstColumn = m.blockColumn[block] * B;
   for (uint32_t e = 0; e < B; ++e) {
-    const uint32_t col = firstColumn + e;
-    if (col >= m.n) {
+    if (firstColumn + e >= m.n) {
       weight[e] = 0;
       continue;
     }
     const float t = float(code(m, words, row, e)) * kInv255;
     const float u = t * t;
-    const float shape = S * u + O * t;
-    weight[e] = columnLum[col] * shape;
+    weight[e] = S * u + O * t;
   }
 }
 
-glm::vec3 decodeEntry(const CompressedMatrix& m, uint64_t block, uint32_t row, uint32_t e) {
+glm::vec3 decodeEntryWithoutColumn(const CompressedMatrix& m, uint64_t block, uint32_t row, uint32_t e) {
   const uint32_t* words = m.blockData.data() + block * m.wordsPerBlock();
   const glm::vec2 w0 = glm::unpackHalf2x16(words[0]), w1 = glm::unpackHalf2x16(words[1]),
                   w2 = glm::unpackHalf2x16(words[2]);
   const glm::vec3 scale(w0.x, w0.y, w1.x), offset(w1.y, w2.x, w2.y);
-  const uint32_t col = m.blockColumn[block] * m.blockSize + e;
   const float t = float(code(m, words, row, e)) * kInv255;
   const float u = t * t;
   glm::vec3 v;
   for (int c = 0; c < 3; ++c) {
     const float mapped = scale[c] * u + offset[c] * t;
-    const float factor = (m.rowColour[size_t(row) * 4 + c] * m.columnColour[size_t(col) * 4 + c]) * m.globalScale;
-    v[c] = factor * mapped;
+    v[c] = (m.rowColour[size_t(row) * 4 + c] * m.globalScale) * mapped;
   }
   return v;
 }
@@ -171,7 +159,6 @@ RowAliasTables buildRowAliasTables(const CompressedMatrix& m, unsigned jobs, con
   t.blockSize = m.blockSize;
   t.rowWeight.assign(m.n, 0.0f);
   t.entries.resize(aliasTableEntries(m));
-  const std::vector<float> columnLum = columnLuminance(m);
   const unsigned threads = jobs ? jobs : std::max(1u, std::thread::hardware_concurrency());
   tbb::task_arena arena{int(threads)};
   std::atomic<uint32_t> done{0};
@@ -190,7 +177,7 @@ RowAliasTables buildRowAliasTables(const CompressedMatrix& m, unsigned jobs, con
       for (uint32_t row = r * B; row < std::min(m.n, (r + 1) * B); ++row) {
         double rowSum = 0;
         for (uint32_t k = 0; k < K; ++k) {
-          rowSliceWeights(m, columnLum, first + k, row, w);
+          rowSliceWeights(m, first + k, row, w);
           double s = 0;
           for (uint32_t e = 0; e < B; ++e) s += w[e];
           weights[k] = s;

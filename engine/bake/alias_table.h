@@ -12,12 +12,13 @@
 //      block, 0.48x the block16 matrix's block data, 0.84x block8's), and the row weight
 //      R_i = sum_j w_ij;
 //   2. inside the chosen block, column j with probability w_ij / W_ib, from the row's B codes
-//      (one 16-byte load for block16), the block's map and one luminance per column (one
-//      64-byte line): cheap enough that a sample costs a few entries of the full gather.
-// The weight is the entry's size without its per-channel colour:
-//   w_ij = L(C_j) (L(|scale|) t^2 + L(|offset|) t),  t = q_ij / 255,  L(v) = 0.2126 v_r + 0.7152 v_g + 0.0722 v_b
-// (C_j the column colour factor; the row factor is the same for the whole row). It is
-// positive wherever the entry is non-zero (q > 0), so p(j) = w_ij / R_i is a valid proposal
+//      (one 16-byte load for block16) and the block's map: cheap enough that a sample costs
+//      a few entries of the full gather.
+// The weight is the entry's size without its colour factors:
+//   w_ij = L(|scale|) t^2 + L(|offset|) t,  t = q_ij / 255,  L(v) = 0.2126 v_r + 0.7152 v_g + 0.0722 v_b
+// (the row factor is the same for the whole row; the column factors are near 1 in luminance -
+// 0.93..1.12 in the Cornell Box - and multiply B0 once per frame instead, as in the gather). It
+// is positive wherever the entry is non-zero (q > 0), so p(j) = w_ij / R_i is a valid proposal
 // and one sample R_i T_ij,c / w_ij x_j,c is an unbiased estimate of (T x)_i,c per channel (T_ij
 // decoded exactly, colour included); the closer w follows |T|, the lower the variance. Rows
 // with R_i = 0 are exactly zero rows of T. All indices are 32-bit (any patch count).
@@ -80,15 +81,13 @@ RowAliasTables buildRowAliasTables(const CompressedMatrix& m, unsigned jobs = 0,
 // of 0xffffffff only with alias = self, finite non-negative row weights.
 std::string checkRowAliasTables(const RowAliasTables& t, const CompressedMatrix& m);
 
-// The luminance L(C_j) of each column's colour factor (what the weights use), n floats.
-std::vector<float> columnLuminance(const CompressedMatrix& m);
 // Row `row` of stored block `block` (a block of the row's block row): the sampling weights w of
 // its B columns (0 past the last patch), in single precision with exactly the operations and
 // order of shaders/gi_temporal.comp, so that the CPU reference estimator (temporal.h) makes the
-// same choices as the GPU. columnLum: columnLuminance(m).
-void rowSliceWeights(const CompressedMatrix& m, const std::vector<float>& columnLum, uint64_t block, uint32_t row,
-                     float* weight);
-// Entry `e` (0..B-1) of that row slice, decoded (rgb), like the shader.
-glm::vec3 decodeEntry(const CompressedMatrix& m, uint64_t block, uint32_t row, uint32_t e);
+// same choices as the GPU.
+void rowSliceWeights(const CompressedMatrix& m, uint64_t block, uint32_t row, float* weight);
+// Entry `e` (0..B-1) of that row slice decoded without its column colour factor (rgb), like the
+// shader: T_ij,c = this_c * columnColour_j,c.
+glm::vec3 decodeEntryWithoutColumn(const CompressedMatrix& m, uint64_t block, uint32_t row, uint32_t e);
 
 }  // namespace bounce::bake

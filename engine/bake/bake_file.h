@@ -36,8 +36,8 @@
 namespace bounce::bake {
 
 // 2: block offsets and colour factors; 3: offsets times t; 4: alias tables (temporal
-// radiosity); 5: alias-table weights without the per-channel colour (cheaper sampling)
-constexpr uint32_t kBakeFileVersion = 5;
+// radiosity); 5, 6: alias-table weights from the codes and block maps only (cheaper sampling)
+constexpr uint32_t kBakeFileVersion = 6;
 constexpr uint32_t kBakeHeaderBytes = 80;
 constexpr size_t kBakeHeaderChecksumOffset = 16;
 constexpr size_t kBakePayloadChecksumOffset = 72;

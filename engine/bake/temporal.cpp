@@ -66,8 +66,8 @@ uint32_t temporalRandom(uint32_t seed, uint32_t patch, uint32_t frame, uint32_t 
   return temporalHash(k + counter * 0x85ebca6bu);
 }
 
-glm::vec3 estimateRow(const CompressedMatrix& m, const RowAliasTables& t, const std::vector<float>& columnLum,
-                      uint32_t row, const std::vector<glm::vec3>& x, uint32_t samples, uint32_t seed, uint32_t frame) {
+glm::vec3 estimateRow(const CompressedMatrix& m, const RowAliasTables& t, uint32_t row,
+                      const std::vector<glm::vec3>& xColoured, uint32_t samples, uint32_t seed, uint32_t frame) {
   const float R = t.rowWeight[row];
   const uint32_t B = m.blockSize, r = row / B, first = m.blockRowStart[r], K = m.blockRowStart[r + 1] - first;
   if (R == 0.0f || K == 0) return glm::vec3(0);
@@ -79,7 +79,7 @@ glm::vec3 estimateRow(const CompressedMatrix& m, const RowAliasTables& t, const 
                    r3 = temporalRandom(seed, row, frame, 3 * s + 2);
     const uint32_t slot = sampleAlias(table, K, r1, r2);
     const uint64_t block = first + slot;
-    rowSliceWeights(m, columnLum, block, row, w);
+    rowSliceWeights(m, block, row, w);
     float total = 0;
     for (uint32_t e = 0; e < B; ++e) total += w[e];
     if (!(total > 0.0f)) continue;  // (a block of zero weight for this row is never chosen)
@@ -92,7 +92,7 @@ glm::vec3 estimateRow(const CompressedMatrix& m, const RowAliasTables& t, const 
       if (target < cum && w[e] > 0.0f) break;
     }
     const uint32_t col = m.blockColumn[block] * B + pick;
-    acc += (decodeEntry(m, block, row, pick) / w[pick]) * x[col];
+    acc += (decodeEntryWithoutColumn(m, block, row, pick) / w[pick]) * xColoured[col];
   }
   return acc * (R / float(samples));
 }
@@ -104,7 +104,6 @@ TemporalEstimator::TemporalEstimator(const CompressedMatrix& m, const RowAliasTa
   h_.assign(m.n, glm::vec3(0));
   previous_.assign(m.n, glm::vec3(0));
   y_.assign(m.n, glm::vec3(0));
-  columnLum_ = columnLuminance(m);
 }
 
 const std::vector<glm::vec3>& TemporalEstimator::step(const std::vector<glm::vec3>& b0) {
@@ -114,9 +113,14 @@ const std::vector<glm::vec3>& TemporalEstimator::step(const std::vector<glm::vec
   const bool history = frame_ > 0;
   control_ = temporalControl(control_.accumulated, history ? primaryChange(b0, previous_) : 0.0f, o_.blend, history);
   const float keep = 1.0f - control_.blend;
-  for (uint32_t j = 0; j < m_.n; ++j) y_[j] = history ? b0[j] - keep * previous_[j] : b0[j];
+  // y times the column colour factors (as gi_temporal_prep.comp writes it).
+  for (uint32_t j = 0; j < m_.n; ++j) {
+    const glm::vec3 c(m_.columnColour[size_t(j) * 4], m_.columnColour[size_t(j) * 4 + 1],
+                      m_.columnColour[size_t(j) * 4 + 2]);
+    y_[j] = (history ? b0[j] - keep * previous_[j] : b0[j]) * c;
+  }
   for (uint32_t i = 0; i < m_.n; ++i) {
-    const glm::vec3 est = estimateRow(m_, t_, columnLum_, i, y_, o_.samples, o_.seed, frame_);
+    const glm::vec3 est = estimateRow(m_, t_, i, y_, o_.samples, o_.seed, frame_);
     h_[i] = history ? keep * h_[i] + est : est;
   }
   previous_ = b0;

@@ -59,9 +59,10 @@ uint32_t temporalHash(uint32_t x);
 uint32_t temporalRandom(uint32_t seed, uint32_t patch, uint32_t frame, uint32_t counter);
 
 // One estimate of (T x)_row from `samples` samples of the frame's stream, in single precision
-// like the shader. x has at least n entries; columnLum = columnLuminance(m).
-glm::vec3 estimateRow(const CompressedMatrix& m, const RowAliasTables& t, const std::vector<float>& columnLum,
-                      uint32_t row, const std::vector<glm::vec3>& x, uint32_t samples, uint32_t seed, uint32_t frame);
+// like the shader. xColoured: x times the column colour factors (x_j * columnColour_j), at
+// least n entries.
+glm::vec3 estimateRow(const CompressedMatrix& m, const RowAliasTables& t, uint32_t row,
+                      const std::vector<glm::vec3>& xColoured, uint32_t samples, uint32_t seed, uint32_t frame);
 
 // The whole estimator, frame by frame (what the GPU pass computes).
 class TemporalEstimator {
@@ -79,7 +80,6 @@ class TemporalEstimator {
   const RowAliasTables& t_;
   TemporalOptions o_;
   std::vector<glm::vec3> h_, previous_, y_;
-  std::vector<float> columnLum_;
   TemporalControl control_;
   uint32_t frame_ = 0;
 };

@@ -34,10 +34,9 @@ std::vector<double> rowProbabilities(const bake::CompressedMatrix& m, const bake
   const uint32_t B = m.blockSize, r = row / B, first = m.blockRowStart[r], K = m.blockRowStart[r + 1] - first;
   if (K == 0) return p;
   const std::vector<double> pb = bake::aliasProbabilities(t.entries.data() + bake::aliasTableStart(m, row), K);
-  const std::vector<float> columnLum = bake::columnLuminance(m);
   float w[16];
   for (uint32_t k = 0; k < K; ++k) {
-    bake::rowSliceWeights(m, columnLum, first + k, row, w);
+    bake::rowSliceWeights(m, first + k, row, w);
     double total = 0;
     for (uint32_t e = 0; e < B; ++e) total += w[e];
     for (uint32_t e = 0; e < B; ++e) {

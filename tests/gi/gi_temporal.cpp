@@ -76,6 +76,7 @@ bool isZeroRow(const Synthetic& s, uint32_t i) {
 // Per patch and channel: mean and variance over `frames` independent frames (w = 0: a = 1).
 struct Moments {
   std::vector<glm::dvec3> mean, var;
+  std::vector<double> totals;  // per frame: sum over patches and channels
 };
 Moments moments(const Synthetic& s, const std::vector<glm::vec3>& b0, uint32_t samples, uint32_t frames) {
   bake::TemporalOptions o;
@@ -85,10 +86,13 @@ Moments moments(const Synthetic& s, const std::vector<glm::vec3>& b0, uint32_t s
   Moments m{std::vector<glm::dvec3>(s.m.n, glm::dvec3(0)), std::vector<glm::dvec3>(s.m.n, glm::dvec3(0))};
   for (uint32_t f = 0; f < frames; ++f) {
     const std::vector<glm::vec3>& h = est.step(b0);
+    double total = 0;
     for (uint32_t i = 0; i < s.m.n; ++i) {
+      total += double(h[i].x) + h[i].y + h[i].z;
       m.mean[i] += glm::dvec3(h[i]);
       m.var[i] += glm::dvec3(h[i]) * glm::dvec3(h[i]);
     }
+    m.totals.push_back(total);
   }
   for (uint32_t i = 0; i < s.m.n; ++i) {
     m.mean[i] /= double(frames);
@@ -103,7 +107,7 @@ TEST(GiTemporal, MeanOverFramesEqualsCompressedGather) {
   const Synthetic& s = synthetic();
   const std::vector<glm::vec3> b0 = randomPrimary(s.m.n, 4);
   const std::vector<glm::dvec3> exact = bake::multiply(s.m, b0);
-  const uint32_t frames = 400;
+  const uint32_t frames = 2000;
   const Moments mo = moments(s, b0, 8, frames);
   double worstZ = 0, sumZ2 = 0;
   int count = 0;
@@ -121,10 +125,22 @@ TEST(GiTemporal, MeanOverFramesEqualsCompressedGather) {
       ++count;
     }
   }
-  std::printf("mean of %u frames vs compressed gather: worst |z| %.2f, mean z^2 %.3f over %d values\n", frames,
-              worstZ, sumZ2 / count, count);
+  // The whole scene's light: the mean over frames of sum_i,c H against sum_i,c (T B0), with the
+  // standard error from the frames' spread (patches' streams are independent).
+  double exactTotal = 0, meanTotal = 0, varTotal = 0;
+  for (const glm::dvec3& v : exact) exactTotal += v.x + v.y + v.z;
+  for (double t : mo.totals) meanTotal += t / frames;
+  for (double t : mo.totals) varTotal += (t - meanTotal) * (t - meanTotal) / (frames - 1);
+  const double zTotal = (meanTotal - exactTotal) / std::sqrt(varTotal / frames);
+  std::printf("mean of %u frames vs compressed gather: worst |z| %.2f, mean z^2 %.3f over %d values; "
+              "total light %+.5f %% (z %.2f)\n",
+              frames, worstZ, sumZ2 / count, count, 100 * (meanTotal / exactTotal - 1), zTotal);
   EXPECT_LT(worstZ, 5.0);
-  EXPECT_NEAR(sumZ2 / count, 1.0, 0.15);  // an unbiased estimator; a 1 % bias would give about 1.6
+  // (the three channels of a patch are nearly the same draw: about 240 independent values, and
+  // heavy tails make the sample variances low now and then)
+  EXPECT_NEAR(sumZ2 / count, 1.0, 0.4);
+  EXPECT_LT(std::abs(zTotal), 4.0);
+  EXPECT_LT(std::abs(meanTotal / exactTotal - 1), 0.003);  // a 0.3 % bias of the whole light would show
   EXPECT_LT(weightedError(std::vector<glm::vec3>(mo.mean.begin(), mo.mean.end()), exact), 0.02);
 }
 
@@ -363,6 +379,10 @@ TEST_F(GiTemporalGpu, EqualsCpuReferenceOnCornellBake) {
     EXPECT_LT(worst, 1e-4) << "frame " << f;
   }
   EXPECT_GT(r.radiosity()->temporal()->tableBytes(), 0u);
+  std::printf("Cornell %u patches: alias tables %.0f kB, compressed matrix %.0f kB (%.2fx)\n", b.bake.matrix.n,
+              b.bake.aliasTables.bytes() / 1e3, b.bake.matrix.bytes() / 1e3,
+              double(b.bake.aliasTables.bytes()) / double(b.bake.matrix.bytes()));
+  EXPECT_LE(b.bake.aliasTables.bytes(), b.bake.matrix.bytes());
 }
 
 // Static light: the pass runs settleFrames() frames and stops (the indirect light then does not
