@@ -285,26 +285,38 @@ void sweepTemporal(const vk::Context& ctx, SceneRun& s, const scene::Scene& rend
       rec["rel_error_max"] = worst;
       rec["rel_error_energy"] = energyError(h, exact, b.patches);
       addAccuracy(s, r, direct, rec);
-      // Flicker: 8 more steady frames; mean over frames of sum |lum(H_t - H_t-1)| / sum lum H_t (area-weighted).
+      // Forced flicker: 8 more frames that keep blending (an engine that never stops the pass);
+      // mean over frames of sum |lum(H_t - H_t-1)| / sum lum H_t-1 (area-weighted).
       passes::FrameParams f = s.frame;
       f.forceGi = true;
       std::vector<glm::vec3> previous = h;
-      double flicker = 0;
+      double forced = 0;
       for (int k = 0; k < 8; ++k) {
         r.renderOffscreen(f, small, false);
         const std::vector<glm::vec3> now = gi.readIrradiance();
-        flicker += energyError(now, previous, b.patches) / 8;  // |now - previous| / |previous|
+        forced += energyError(now, previous, b.patches) / 8;
+        previous = now;
+      }
+      rec["flicker_forced"] = forced;
+      // Lag: the lights jump; frames as a user runs them (the pass runs while it settles, then
+      // stops). The same frames give the frame-to-frame change while it settles and after
+      // (flicker: static light, as the user sees it).
+      f.forceGi = false;
+      f.lights = jumped;
+      const uint32_t settle = gi.settleFrames(), lagCount = std::max(16u, settle + 8);
+      std::vector<double> lag;
+      double settling = 0, flicker = 0;
+      for (uint32_t k = 0; k < lagCount; ++k) {
+        r.renderOffscreen(f, small, false);
+        const std::vector<glm::vec3> now = gi.readIrradiance();
+        lag.push_back(energyError(now, exactJumped, b.patches));
+        const double change = energyError(now, previous, b.patches);  // against the frame before
+        if (k >= 1 && k < settle) settling += change / std::max(1u, settle - 1);
+        if (k >= settle) flicker += change / (lagCount - settle);
         previous = now;
       }
       rec["flicker"] = flicker;
-      // Lag: the lights jump; frames as a user runs them (the pass runs while it settles).
-      f.forceGi = false;
-      f.lights = jumped;
-      std::vector<double> lag;
-      for (uint32_t k = 0; k < 16; ++k) {
-        r.renderOffscreen(f, small, false);
-        lag.push_back(energyError(gi.readIrradiance(), exactJumped, b.patches));
-      }
+      rec["settling_change"] = settling;
       f.forceGi = true;  // its steady-state error at the new lights: the mean of 8 blended frames
       double steady = 0;
       for (int k = 0; k < 8; ++k) {
@@ -312,7 +324,7 @@ void sweepTemporal(const vk::Context& ctx, SceneRun& s, const scene::Scene& rend
         steady += energyError(gi.readIrradiance(), exactJumped, b.patches) / 8;
       }
       uint32_t lagFrames = 0;
-      while (lagFrames < lag.size() && lag[lagFrames] > 2 * steady) ++lagFrames;
+      while (lagFrames < lag.size() && lag[lagFrames] > 2 * steady) ++lagFrames;  // size(): never
       rec["lag_frames"] = lagFrames + 1;  // the jump's own frame is frame 1
       rec["lag_error"] = lag;             // per frame after the jump
       rec["steady_error"] = steady;
@@ -330,8 +342,8 @@ void sweepTemporal(const vk::Context& ctx, SceneRun& s, const scene::Scene& rend
       std::printf("  temporal    Q=%-3u w=%.3g    gi %7.3f ms  frame %7.3f ms", q, w, t.giMs, t.frameMs);
       if (rec.contains("ssim"))
         std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());
-      std::printf("  lag %u  flicker %.4f%%  error %.3f%% (moving %.3f%%)\n", lagFrames + 1, 100 * flicker,
-                  100 * steady, 100 * moving);
+      std::printf("  lag %u  flicker %.2f%% (forced %.2f%%)  error %.2f%% (moving %.2f%%)\n", lagFrames + 1,
+                  100 * flicker, 100 * forced, 100 * steady, 100 * moving);
       out["records"].push_back(rec);
     }
 }
@@ -427,7 +439,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       bake::CompressedMatrix temporalMatrix;
       std::vector<glm::vec3> temporalExact;
       std::map<int, double> mbMs, iterMs;
-      double temporalMs = 0;
+      double temporalMs = 0, temporalGatherMs = 0, temporalGatherRatio = 0;
       double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0;
       for (int K : o.bounces) {
         if (g_interrupted) throw bake::Cancelled();
@@ -530,10 +542,25 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
                         {"bounces", temporalK < 0 ? json("inf") : json(temporalK)}, {"compression", "block16"}};
         tb["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}};
         sweepTemporal(ctx, s, render, b, temporalExact, direct, tb, out, progress, bar);
+        // The gather passes alone (inject and spread are the same for both methods).
+        auto gatherMs = [](const json& r) {
+          double ms = 0;
+          for (const auto& [pass, v] : r["pass_ms"].items())
+            if (pass.rfind("gi gather", 0) == 0 || pass.rfind("gi temporal", 0) == 0) ms += v.get<double>();
+          return ms;
+        };
+        double gather = 0;
         for (const json& r : out["records"])
-          if (r["method"] == "temporal" && r["params"]["Q"] == 32 && r["params"]["patches"] == n &&
-              r["params"]["rays_per_patch"] == rays && r["scene"] == s.label && mbMs.count(temporalK))
-            temporalMs = r["gi_ms"].get<double>();
+          if (r["scene"] == s.label && r["params"]["patches"] == n && r["params"]["rays_per_patch"] == rays) {
+            if (r["method"] == "multibounce" && r["params"]["compression"] == "block16" &&
+                r["params"]["bounces"] == (temporalK < 0 ? json("inf") : json(temporalK)))
+              gather = gatherMs(r);
+            if (r["method"] == "temporal" && r["params"]["Q"] == 32 && r["params"]["w"] == s.o.blends.front()) {
+              temporalMs = r["gi_ms"].get<double>();
+              temporalGatherMs = gatherMs(r);
+            }
+          }
+        if (temporalGatherMs > 0) temporalGatherRatio = gather / temporalGatherMs;
       }
       json sum;
       sum["scene"] = s.label;
@@ -542,7 +569,9 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       if (mbMs.count(1) && mbMs.count(8)) sum["multibounce_k8_over_k1"] = mbMs[8] / mbMs[1];
       if (mbMs.count(2) && mbMs.count(8)) sum["multibounce_k8_over_k2"] = mbMs[8] / mbMs[2];
       if (mbMs.count(3) && iterMs.count(3)) sum["iterative_k3_over_multibounce_k3"] = iterMs[3] / mbMs[3];
-      if (temporalMs > 0) sum["multibounce_over_temporal_q32"] = mbMs[temporalK] / temporalMs;
+      if (temporalMs > 0 && mbMs.count(temporalK)) sum["multibounce_over_temporal_q32"] = mbMs[temporalK] / temporalMs;
+      // gi gather prep + gi gather over gi temporal prep + gi temporal, at Q = 32 (issue 5's target)
+      if (temporalGatherRatio > 0) sum["gather_over_temporal_q32"] = temporalGatherRatio;
       if (compressedBytes > 0) {
         sum["compression_ratio_inf"] = denseBytes / compressedBytes;
         sum["compressed_rel_error_mean_inf"] = errMean;

@@ -17,7 +17,7 @@ for key in '"bounce_version"' '"device"' '"cpu"' '"records"' '"summary"' '"metho
     '"method": "iterative"' '"gi_ms"' '"frame_ms"' '"pass_ms"' '"gi bounce 3"' '"gi_bytes"' '"bake_s"' \
     '"rel_error_mean"' '"rel_error_energy"' '"compression_ratio_inf"' '"iterative_k3_over_multibounce_k3"' \
     '"bounces": "inf"' '"ssim"' '"ssim_indirect"' '"psnr"' '"rel_mse"' '"ssim_direct"' '"pareto": true' \
-    '"references"' '"method": "temporal"' '"lag_frames"' '"flicker"' '"multibounce_over_temporal_q32"'; do
+    '"references"' '"method": "temporal"' '"lag_frames"' '"flicker"' '"multibounce_over_temporal_q32"' '"gather_over_temporal_q32"' '"flicker_forced"'; do
   grep -q "$key" "$json" || { echo "bench.json lacks $key"; exit 1; }
 done
 # Every SSIM is a number in (0, 1]: a harness that stopped comparing would write 1 or nothing.
@@ -31,8 +31,10 @@ temporal = [r for r in recs if r["method"] == "temporal"]
 assert [r["params"]["Q"] for r in temporal] == [8, 32], temporal
 for r in temporal:
     assert r["params"]["bounces"] == "inf" and r["params"]["compression"] == "block16"
-    assert 1 <= r["lag_frames"] <= 16 and len(r["lag_error"]) == 16
-    assert r["flicker"] > 0 and r["steady_error"] > 0 and r["moving_error"] > 0
+    assert 1 <= r["lag_frames"] <= 16 and len(r["lag_error"]) == 18   # w 0.9: settles in 10 frames
+    assert r["flicker_forced"] > 0 and r["settling_change"] > 0 and r["steady_error"] > 0
+    assert r["moving_error"] > 0
+    assert r["flicker"] == 0, "under static light the settled pass must stop (no change at all)"
     assert 0 < r["alias_table_bytes"] < r["matrix_bytes"]
 # More samples, less error (Q 32 against 8: about half; a broken estimator would not scale).
 assert temporal[1]["steady_error"] < 0.8 * temporal[0]["steady_error"], temporal
