@@ -20,7 +20,7 @@
 namespace bounce::bench {
 
 // Bump when engine/pathtrace changes what it renders: older cached references become misses.
-inline constexpr int kPathTracerRevision = 1;
+inline constexpr int kPathTracerRevision = 2;  // 2: camera-ray textures over the mip chain (5d4aa2f)
 
 struct ReferenceRequest {
   const scene::Scene* scene = nullptr;
