@@ -34,8 +34,17 @@ float cubeShadow(GpuLight L, vec3 p, vec3 n) {
     // An area light with a cube map per stratified point on its quad: the visibility of each
     // point weighted by the point's share of the irradiance, cos_receiver cos_light / r^2 (the
     // integrand of the unoccluded irradiance), so the shadow converges to the path tracer's
-    // (the visible part of the light's solid angle) as the samples grow. Sampled without
-    // branches: every invocation takes every tap.
+    // (the visible part of the light's solid angle) as the samples grow.
+    // First four points spread over the quad (k = round(i (n - 1) / 3)): where they all see the
+    // light, or none does, the point is taken as fully lit or in the umbra (4 taps instead of
+    // n; misses only occluders that hide inner points and none of the four).
+    float four = 0.0;
+    for (uint i = 0u; i < 4u; ++i) {
+      uint k = (i * (samples - 1u) + 1u) / 3u;
+      vec2 st = areaShadowSample(k, samples);
+      four += cubeTap(L, L.cone.z + float(k), L.position.xyz + st.x * L.extentU.xyz + st.y * L.extentV.xyz, offsetP);
+    }
+    if (four == 0.0 || four == 4.0) return four * 0.25;
     float sum = 0.0, weights = 0.0;
     for (uint k = 0u; k < samples; ++k) {
       vec2 st = areaShadowSample(k, samples);

@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "engine/camera/camera_pose.h"
 #include "engine/colour/display_transform.h"
 #include "engine/image/image.h"
 #include "engine/image/image_io.h"
@@ -213,5 +214,133 @@ TEST_F(Consistency, SponzaDirectLightMatchesTheReference) {
   EXPECT_GE(c.lumSurfaceMasked, 0.98);
 }
 
-}  // namespace
+// --- the reference's two additions the comparison relies on, on scenes built in code ---------
 
+struct Builder {
+  scene::Scene s;
+  uint32_t material(glm::vec3 albedo, int texture = -1) {
+    scene::Material m;
+    m.baseColorFactor = glm::vec4(albedo, 1.0f);
+    m.baseColorTexture = texture;
+    m.meanAlbedo = albedo;
+    s.materials.push_back(m);
+    return uint32_t(s.materials.size() - 1);
+  }
+  // Corners c -+ u -+ v, front towards cross(u, v), uv (0,0) at c - u - v to (1,1).
+  void quad(glm::vec3 c, glm::vec3 u, glm::vec3 v, uint32_t mat) {
+    const glm::vec3 n = glm::normalize(glm::cross(u, v));
+    const uint32_t base = uint32_t(s.vertices.size());
+    const glm::vec3 p[4] = {c - u - v, c + u - v, c + u + v, c - u + v};
+    const glm::vec2 uv[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int i = 0; i < 4; ++i) {
+      s.vertices.push_back({p[i], n, uv[i]});
+      s.bounds.extend(p[i]);
+    }
+    scene::Primitive prim;
+    prim.firstIndex = uint32_t(s.indices.size());
+    prim.indexCount = 6;
+    prim.material = mat;
+    prim.name = "quad" + std::to_string(s.primitives.size());
+    for (uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) s.indices.push_back(base + i);
+    s.primitives.push_back(prim);
+  }
+};
+
+camera::CameraPose lookingDown(float height, float yfovDegrees) {
+  camera::CameraPose pose;
+  pose.position = {0, 0, height};
+  pose.orientation = *camera::lookAlong({0, 0, -1}, {0, 1, 0});
+  pose.yfov = glm::radians(yfovDegrees);
+  return pose;
+}
+
+scene::Light sunFromAbove() {
+  scene::Light sun;
+  sun.type = scene::LightType::Directional;
+  sun.direction = {0, 0, -1};
+  sun.intensity = float(3.14159265358979);  // radiance = albedo on a surface facing it
+  return sun;
+}
+
+// A floor under a sun, half of it shadowed by a quad above the camera: visibility 0 there, 1 in
+// the sun, alpha 0 (no shadow ray) on the background.
+TEST(ConsistencyReference, VisibilityImageMarksShadowsAndPixelsWithoutShadowRays) {
+  Builder b;
+  const uint32_t white = b.material(glm::vec3(0.8f));
+  b.quad({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, white);
+  b.quad({-1, 0, 5}, {1, 0, 0}, {0, 2, 0}, white);  // over x < 0, behind the camera
+  pathtrace::PathTraceSettings s;
+  s.width = s.height = 64;
+  s.spp = 2;
+  s.maxBounces = 0;
+  const pathtrace::PathTracer tracer(b.s);
+  const pathtrace::PathTraceResult r = tracer.render(lookingDown(3.0f, 60.0f), {sunFromAbove()}, s);
+  int shadowed = 0, lit = 0, background = 0;
+  for (uint32_t y = 0; y < 64; ++y)
+    for (uint32_t x = 0; x < 64; ++x) {
+      // The floor spans +-1 / (3 tan 30 deg) of the half image: pixels 14..49.
+      const double fx = (x + 0.5) / 32.0 - 1.0, fy = (y + 0.5) / 32.0 - 1.0, half = 1.0 / (3.0 * std::tan(0.5236));
+      const float* v = r.visibility.at(x, y);
+      if (std::abs(fx) > half + 0.04 || std::abs(fy) > half + 0.04) {
+        EXPECT_EQ(v[3], 0.0f) << x << "," << y;
+        background += v[3] == 0.0f;
+      } else if (std::abs(fx) < half - 0.04 && std::abs(fy) < half - 0.04 && std::abs(fx) > 0.04) {
+        EXPECT_EQ(v[3], 1.0f) << x << "," << y;
+        EXPECT_EQ(v[0], fx < 0 ? 0.0f : 1.0f) << x << "," << y;
+        (fx < 0 ? shadowed : lit) += 1;
+        EXPECT_NEAR(r.direct.at(x, y)[0], fx < 0 ? 0.0 : 0.8, 1e-4) << x << "," << y;
+      }
+    }
+  EXPECT_GT(shadowed, 400);
+  EXPECT_GT(lit, 400);
+  EXPECT_GT(background, 1000);
+}
+
+// A one-texel checkerboard seen at about 9 texels per pixel: camera rays filter it over the mip chain
+// to its mean (the GPU's trilinear filter), where level-0 sampling at pixel centres aliases.
+TEST(ConsistencyReference, CameraRaysFilterMinifiedTexturesOverTheMipChain) {
+  Builder b;
+  scene::Texture checker;
+  checker.name = "checker";
+  checker.width = checker.height = 256;
+  checker.rgba8.resize(256 * 256 * 4);
+  for (uint32_t y = 0; y < 256; ++y)
+    for (uint32_t x = 0; x < 256; ++x) {
+      uint8_t* p = &checker.rgba8[(y * 256 + x) * 4];
+      p[0] = p[1] = p[2] = ((x + y) & 1) ? 255 : 0;
+      p[3] = 255;
+    }
+  b.s.textures.push_back(checker);
+  b.quad({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, b.material(glm::vec3(1.0f), 0));
+  const pathtrace::PathTracer tracer(b.s);
+  auto floorStats = [&](bool footprint) {
+    pathtrace::PathTraceSettings s;
+    s.width = s.height = 64;
+    s.spp = 1;
+    s.maxBounces = 0;
+    s.textureFootprint = footprint;
+    // The floor's 2 units over 29 pixels (3.81 tan 30 deg = 2.2): 256 texels / 29 = 8.8 per pixel,
+    // so pixel centres fall at ever different places within the texels.
+    const pathtrace::PathTraceResult r = tracer.render(lookingDown(3.8105f, 60.0f), {sunFromAbove()}, s);
+    double sum = 0, sum2 = 0;
+    int n = 0;
+    for (uint32_t y = 18; y < 46; ++y)
+      for (uint32_t x = 18; x < 46; ++x) {
+        const double v = r.direct.at(x, y)[1];
+        sum += v;
+        sum2 += v * v;
+        ++n;
+      }
+    const double mean = sum / n;
+    return std::pair<double, double>(mean, std::sqrt(std::max(0.0, sum2 / n - mean * mean)));
+  };
+  const auto [meanFiltered, sdFiltered] = floorStats(true);
+  const auto [meanPoint, sdPoint] = floorStats(false);
+  std::printf("checker at 8.8 texels per pixel: filtered mean %.4f sd %.4f, level 0 mean %.4f sd %.4f\n", meanFiltered,
+              sdFiltered, meanPoint, sdPoint);
+  EXPECT_NEAR(meanFiltered, 0.5, 0.01);  // the mean of 0 and 1 in linear colour
+  EXPECT_LT(sdFiltered, 0.01);
+  EXPECT_GT(sdPoint, 0.1);  // aliasing: pixel centres land on black, white and between
+}
+
+}  // namespace
