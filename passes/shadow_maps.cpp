@@ -82,8 +82,18 @@ LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bou
       for (uint32_t k = 0; k < cubes; ++k) {
         const glm::vec2 st = areaShadowSample(k, cubes);
         const glm::vec3 c = l.position + st.x * l.extentU + st.y * l.extentV;
-        for (int f = 0; f < 6; ++f)
+        for (int f = 0; f < 6; ++f) {
           out.cubeFaceViewProj.push_back(proj * glm::lookAtRH(c, c + kFaceForward[f], kFaceUp[f]));
+          // The face's frustum corners are forward +- side +- up; all on or behind the
+          // emitter's plane: nothing there is lit by it.
+          bool drawn = l.type != scene::LightType::Area;
+          const glm::vec3 side = glm::cross(kFaceForward[f], kFaceUp[f]);
+          for (int corner = 0; corner < 4 && !drawn; ++corner) {
+            const glm::vec3 d = kFaceForward[f] + ((corner & 1) ? side : -side) + ((corner & 2) ? kFaceUp[f] : -kFaceUp[f]);
+            drawn = glm::dot(d, dir) > 1e-4f;
+          }
+          out.cubeFaceDrawn.push_back(drawn);
+        }
       }
       g.cone.z = float(out.cubeCount);
       g.cone.w = BOUNCE_SHADOW_CUBE;
@@ -294,7 +304,9 @@ ShadowMapsOutput ShadowMaps::addToGraph(fg::Graph& graph, const LightSetup& ligh
         // Every layer is cleared (lights without a map still need defined contents).
         for (uint32_t layer = 0; layer < cubeLayerViews_.size(); ++layer)
           renderLayer(cubeLayerViews_[layer], cubeSize_,
-                      layer < lights.cubeFaceViewProj.size() ? &lights.cubeFaceViewProj[layer] : nullptr);
+                      layer < lights.cubeFaceViewProj.size() && lights.cubeFaceDrawn[layer]
+                          ? &lights.cubeFaceViewProj[layer]
+                          : nullptr);
         for (uint32_t layer = 0; layer < mapLayerViews_.size(); ++layer)
           renderLayer(mapLayerViews_[layer], mapSize_,
                       layer < lights.mapViewProj.size() ? &lights.mapViewProj[layer] : nullptr);

@@ -46,6 +46,9 @@ glm::vec2 areaShadowSample(uint32_t k, uint32_t n);
 struct LightSetup {
   std::vector<gpu::GpuLight> lights;
   std::vector<glm::mat4> cubeFaceViewProj;  // 6 per cube, face order +X -X +Y -Y +Z -Z
+  // Per cube face: false where the face sees only what lies behind a one-sided area light
+  // (it receives none of its light, so its shadows are never looked up): cleared, not drawn.
+  std::vector<bool> cubeFaceDrawn;
   std::vector<glm::mat4> mapViewProj;       // 1 per 2D map
   uint32_t cubeCount = 0, mapCount = 0;
   uint32_t cubeSize = 0;  // texels per cube face (ShadowSettings::cubeSize or areaCubeSize)
