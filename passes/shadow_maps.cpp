@@ -47,8 +47,8 @@ LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bou
                 std::to_string(BOUNCE_MAX_LIGHTS));
   const uint32_t areaSamples = settings.areaSamples;
   if (areaSamples < 1 || areaSamples > kMaxAreaSamples || (areaSamples & (areaSamples - 1)))
-    throw Error("shadow settings: areaSamples " + std::to_string(areaSamples) + " is not a power of two in 1.." +
-                std::to_string(kMaxAreaSamples));
+    throw Error("shadow settings: areaSamples " + std::to_string(areaSamples) +
+                " is not a power of two in 1.." + std::to_string(kMaxAreaSamples));
   LightSetup out;
   out.cubeSize = settings.cubeSize;
   if (areaSamples > 1)
@@ -89,7 +89,8 @@ LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bou
           bool drawn = l.type != scene::LightType::Area;
           const glm::vec3 side = glm::cross(kFaceForward[f], kFaceUp[f]);
           for (int corner = 0; corner < 4 && !drawn; ++corner) {
-            const glm::vec3 d = kFaceForward[f] + ((corner & 1) ? side : -side) + ((corner & 2) ? kFaceUp[f] : -kFaceUp[f]);
+            const glm::vec3 d =
+                kFaceForward[f] + ((corner & 1) ? side : -side) + ((corner & 2) ? kFaceUp[f] : -kFaceUp[f]);
             drawn = glm::dot(d, dir) > 1e-4f;
           }
           out.cubeFaceDrawn.push_back(drawn);
@@ -121,7 +122,8 @@ LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bou
         }
         // A margin of a few texels keeps casters on the border inside; depth: the view looks
         // down -z, so distances are -z.
-        const glm::vec2 margin = 4.0f * glm::max(glm::vec2(hi - lo), glm::vec2(1e-6f * diag)) / float(settings.mapSize);
+        const glm::vec2 margin =
+            4.0f * glm::max(glm::vec2(hi - lo), glm::vec2(1e-6f * diag)) / float(settings.mapSize);
         lo -= glm::vec3(margin, 0.01f * r);
         hi += glm::vec3(margin, 0.01f * r);
         viewProj = glm::orthoRH_ZO(lo.x, hi.x, lo.y, hi.y, std::max(0.0f, -hi.z), -lo.z) * view;
@@ -149,8 +151,8 @@ LightSetup setupLights(const std::vector<scene::Light>& lights, const scene::Bou
 
 ShadowMaps::ShadowMaps(const vk::Context& ctx, const render::GpuScene& scene, const ShadowSettings& settings)
     : ctx_(ctx), scene_(scene), settings_(settings) {
-  if (settings.cubeSize < 16 || settings.cubeSize > 8192 || settings.mapSize < 16 || settings.mapSize > 16384 ||
-      settings.areaCubeSize < 16 || settings.areaCubeSize > 8192)
+  if (settings.cubeSize < 16 || settings.cubeSize > 8192 || settings.mapSize < 16 ||
+      settings.mapSize > 16384 || settings.areaCubeSize < 16 || settings.areaCubeSize > 8192)
     throw Error("shadow map sizes must be within 16..8192 (cube) and 16..16384 (2D)");
   if (settings.areaSamples < 1 || settings.areaSamples > kMaxAreaSamples ||
       (settings.areaSamples & (settings.areaSamples - 1)))

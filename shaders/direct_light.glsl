@@ -42,7 +42,8 @@ float cubeShadow(GpuLight L, vec3 p, vec3 n) {
     for (uint i = 0u; i < 4u; ++i) {
       uint k = (i * (samples - 1u) + 1u) / 3u;
       vec2 st = areaShadowSample(k, samples);
-      four += cubeTap(L, L.cone.z + float(k), L.position.xyz + st.x * L.extentU.xyz + st.y * L.extentV.xyz, offsetP);
+      vec3 c = L.position.xyz + st.x * L.extentU.xyz + st.y * L.extentV.xyz;
+      four += cubeTap(L, L.cone.z + float(k), c, offsetP);
     }
     if (four == 0.0 || four == 4.0) return four * 0.25;
     float sum = 0.0, weights = 0.0;
@@ -105,7 +106,8 @@ vec3 directIrradiance(vec3 p, vec3 n, vec3 ng) {
     uint type = uint(L.position.w);
     vec3 contribution = vec3(0);
     if (type == BOUNCE_LIGHT_DIRECTIONAL) {
-      contribution = L.radiance.rgb * max(dot(n, -L.direction.xyz), 0.0) * step(0.0, dot(ng, -L.direction.xyz));
+      vec3 l = -L.direction.xyz;
+      contribution = L.radiance.rgb * max(dot(n, l), 0.0) * step(0.0, dot(ng, l));
     } else if (type == BOUNCE_LIGHT_AREA) {
       contribution = L.radiance.rgb *
                      quadIrradiance(p, n, L.position.xyz, L.extentU.xyz, L.extentV.xyz, L.direction.xyz);

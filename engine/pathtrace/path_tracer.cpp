@@ -99,7 +99,8 @@ inline glm::vec3 textureColour(const scene::Texture& t, glm::vec2 uv) {
 std::vector<scene::Texture> mipChain(const scene::Texture& t) {
   std::vector<scene::Texture> levels;
   uint32_t count = 0;
-  for (uint32_t w = t.width, h = t.height; w > 1 || h > 1; w = std::max(1u, w / 2), h = std::max(1u, h / 2)) ++count;
+  for (uint32_t w = t.width, h = t.height; w > 1 || h > 1; w = std::max(1u, w / 2), h = std::max(1u, h / 2))
+    ++count;
   levels.reserve(count);
   const float* lut = srgbTable().v;
   const scene::Texture* above = &t;

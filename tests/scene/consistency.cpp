@@ -7,10 +7,12 @@
 // "Apart from shadow-map edges": the mask is every pixel within kEdgeRadius pixels of a shadow
 // boundary of the reference, where a boundary is a visibility step - the reference's fraction
 // of unoccluded first-hit shadow rays (PathTraceResult::visibility) changes by more than
-// kEdgeStep between 4-neighbours that both cast shadow rays. Soft penumbrae change by far less per pixel and stay in the
-// measured set; hard edges (the sun's shadows, contact lines) are masked, as the shadow maps
-// can only place them to within a texel or two. A SSIM window counts in the masked mean when
-// its centre pixel is unmasked. The masked share of the image is asserted to stay small.
+// kEdgeStep between 4-neighbours that both cast shadow rays. Soft penumbrae change by far less
+// per pixel and stay in the measured set; hard edges (the sun's shadows, contact lines) are
+// masked, as the shadow maps can only place them to within a texel or two. A SSIM window counts
+// in the masked mean when its centre pixel is unmasked. The masked share is asserted to stay
+// small (Cornell 0.4 %, Sponza 6 %). Linear luminance SSIM is also given with L from the
+// surfaces (see compare()), as the default L is the Cornell light's own radiance.
 //
 // BOUNCE_TEST_IMAGES=DIR writes both display images, the visibility mask and the relative
 // error image (metrics::relativeErrorImage, 0..50 %) there as PNGs.
@@ -96,7 +98,8 @@ image::ImageRGBA8 toDisplay(const image::ImageRGBA32F& hdr, const colour::Displa
   return image::quantizeToRgba8(encoded);
 }
 
-Comparison compare(const std::string& name, const image::ImageRGBA32F& engine, const pathtrace::PathTraceResult& ref) {
+Comparison compare(const std::string& name, const image::ImageRGBA32F& engine,
+                   const pathtrace::PathTraceResult& ref) {
   const colour::DisplayTransform display("Standard");
   const image::ImageRGBA8 de = toDisplay(engine, display), dr = toDisplay(ref.direct, display);
   const std::vector<uint8_t> mask = shadowEdgeMask(ref.visibility);
@@ -181,7 +184,8 @@ TEST_F(Consistency, CornellBoxDirectLightMatchesTheReference) {
   passes::RendererSettings hardSettings;
   hardSettings.shadows.areaSamples = 1;
   passes::Renderer hardRenderer(ctx(), scene, hardSettings);
-  const Comparison hard = compare("cornell_hard", hardRenderer.renderOffscreen(params, {kSize, kSize}, true).hdr, ref);
+  const Comparison hard =
+      compare("cornell_hard", hardRenderer.renderOffscreen(params, {kSize, kSize}, true).hdr, ref);
   EXPECT_LT(hard.displayMasked, c.displayMasked - 0.01);
   EXPECT_LT(hard.lumSurfaceMasked, c.lumSurfaceMasked - 0.002);
 }
@@ -279,7 +283,8 @@ TEST(ConsistencyReference, VisibilityImageMarksShadowsAndPixelsWithoutShadowRays
   for (uint32_t y = 0; y < 64; ++y)
     for (uint32_t x = 0; x < 64; ++x) {
       // The floor spans +-1 / (3 tan 30 deg) of the half image: pixels 14..49.
-      const double fx = (x + 0.5) / 32.0 - 1.0, fy = (y + 0.5) / 32.0 - 1.0, half = 1.0 / (3.0 * std::tan(0.5236));
+      const double fx = (x + 0.5) / 32.0 - 1.0, fy = (y + 0.5) / 32.0 - 1.0;
+      const double half = 1.0 / (3.0 * std::tan(0.5236));
       const float* v = r.visibility.at(x, y);
       if (std::abs(fx) > half + 0.04 || std::abs(fy) > half + 0.04) {
         EXPECT_EQ(v[3], 0.0f) << x << "," << y;
@@ -336,8 +341,8 @@ TEST(ConsistencyReference, CameraRaysFilterMinifiedTexturesOverTheMipChain) {
   };
   const auto [meanFiltered, sdFiltered] = floorStats(true);
   const auto [meanPoint, sdPoint] = floorStats(false);
-  std::printf("checker at 8.8 texels per pixel: filtered mean %.4f sd %.4f, level 0 mean %.4f sd %.4f\n", meanFiltered,
-              sdFiltered, meanPoint, sdPoint);
+  std::printf("checker at 8.8 texels per pixel: filtered mean %.4f sd %.4f, level 0 mean %.4f sd %.4f\n",
+              meanFiltered, sdFiltered, meanPoint, sdPoint);
   EXPECT_NEAR(meanFiltered, 0.5, 0.01);  // the mean of 0 and 1 in linear colour
   EXPECT_LT(sdFiltered, 0.01);
   EXPECT_GT(sdPoint, 0.1);  // aliasing: pixel centres land on black, white and between

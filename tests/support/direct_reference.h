@@ -73,8 +73,8 @@ inline double areaVisibility(const scene::Scene& s, glm::dvec3 x, glm::dvec3 n, 
     const glm::dvec3 c = glm::dvec3(l.position) + st.x * glm::dvec3(l.extentU) + st.y * glm::dvec3(l.extentV);
     const glm::dvec3 d = c - x;
     const double d2 = std::max(glm::dot(d, d), 1e-20);
-    const double w =
-        std::max(glm::dot(n, d), 0.0) * std::max(-glm::dot(glm::normalize(glm::dvec3(l.direction)), d), 0.0) / (d2 * d2);
+    const glm::dvec3 emitting = glm::normalize(glm::dvec3(l.direction));
+    const double w = std::max(glm::dot(n, d), 0.0) * std::max(-glm::dot(emitting, d), 0.0) / (d2 * d2);
     if (!(w > 0)) continue;
     const double dist = std::sqrt(d2);
     weights += w;
