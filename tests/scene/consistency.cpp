@@ -130,8 +130,9 @@ Comparison compare(const std::string& name, const image::ImageRGBA32F& engine,
   c.lumSurfaceMasked = maskedMean(metrics::ssimLinearLuminance(engine, ref.direct, surfaceRange, true), mask,
                                   engine.width);
   c.maskedShare = double(masked) / double(size_t(sd.mapWidth) * sd.mapHeight);
-  std::printf("%s %ux%u, reference %u spp: display SSIM %.4f (%.4f apart from shadow edges), linear luminance "
-              "SSIM %.4f (%.4f; with L of the surfaces %.4f); shadow-edge mask %.2f %% of the windows\n",
+  std::printf("%s %ux%u, reference %u spp: display SSIM %.4f (%.4f apart from shadow edges), "
+              "linear luminance SSIM %.4f (%.4f; with L of the surfaces %.4f); shadow-edge mask %.2f %% of "
+              "the windows\n",
               name.c_str(), engine.width, engine.height, ref.samples, c.displayAll, c.displayMasked, c.lumAll,
               c.lumMasked, c.lumSurfaceMasked, 100 * c.maskedShare);
   if (const char* dir = std::getenv("BOUNCE_TEST_IMAGES")) {
