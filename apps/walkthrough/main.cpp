@@ -97,7 +97,8 @@ int run(const walkthrough::Options& o) {
 
   passes::RendererSettings settings;
   settings.view = o.view;
-  settings.shadows = {o.shadowCubeSize, o.shadowMapSize};
+  settings.shadows.cubeSize = o.shadowCubeSize;  // the other shadow settings keep their defaults
+  settings.shadows.mapSize = o.shadowMapSize;
   settings.gi.method = o.gi == "iterative"  ? passes::GiMethod::Iterative
                       : o.gi == "temporal" ? passes::GiMethod::Temporal
                                            : passes::GiMethod::MultiBounce;

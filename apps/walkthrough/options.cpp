@@ -26,7 +26,7 @@ usage: walkthrough [options]
   --exposure EV        exposure in stops (default 0)
   --view NAME          OpenColorIO view: Standard, ACES or Raw (default Standard)
   --no-indirect        start with indirect light off (key I toggles it in a window)
-  --shadow-size C,M    shadow cube face and 2D map sizes (default 1024,2048)
+  --shadow-size C,M    shadow cube face and 2D map sizes (default 1024,4096)
   --gi MODE            indirect light: multibounce (default; one gather with the baked
                        multi-bounce matrix), iterative (classic: K products with F per
                        frame), temporal (Q alias-table samples of the matrix per patch per

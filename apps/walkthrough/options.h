@@ -27,7 +27,7 @@ struct Options {
   float exposure = 0.0f;
   std::string view = "Standard";
   bool indirect = true;
-  uint32_t shadowCubeSize = 1024, shadowMapSize = 2048;
+  uint32_t shadowCubeSize = 1024, shadowMapSize = 4096;  // passes::ShadowSettings defaults
   // Radiosity GI (issue 3): method, bake file and bake parameters.
   std::string gi = "multibounce";    // multibounce | iterative | temporal | off
   std::filesystem::path bakeFile;    // default: bake/<scene file stem>.bounce-bake
