@@ -89,7 +89,7 @@ bool plottable(const json& r, const std::string& y) {
 
 // Accuracy (y, SSIM) against GI ms per frame (x, log scale) of one scene's records.
 std::string plot(const std::vector<const json*>& records, const std::string& y, const std::string& title) {
-  constexpr double W = 640, H = 400, L = 64, R = 16, T = 32, B = 48;
+  constexpr double W = 800, H = 400, L = 64, R = 176, T = 32, B = 48;  // legend in the right margin
   std::vector<const json*> pts;
   for (const json* r : records)
     if (plottable(*r, y)) pts.push_back(r);
@@ -113,7 +113,7 @@ std::string plot(const std::vector<const json*>& records, const std::string& y, 
   auto py = [&](double v) { return H - B - (v - y0) / (y1 - y0) * (H - T - B); };
   s << "<rect x='" << L << "' y='" << T << "' width='" << W - L - R << "' height='" << H - T - B
     << "' fill='none' stroke='#888'/>";
-  for (double d = std::ceil(lx0); d <= lx1 + 1e-9; d += 1) {  // decades and 2x, 5x
+  for (double d = std::floor(lx0); d <= lx1 + 1e-9; d += 1) {  // decades and 2x, 5x
     for (double m : {1.0, 2.0, 5.0}) {
       const double v = std::pow(10.0, d) * m;
       if (std::log10(v) < lx0 - 1e-9 || std::log10(v) > lx1 + 1e-9) continue;
@@ -162,11 +162,16 @@ std::string plot(const std::vector<const json*>& records, const std::string& y, 
   for (const json* r : pts)
     if (std::find(methods.begin(), methods.end(), r->value("method", "")) == methods.end())
       methods.push_back(r->value("method", ""));
+  const double lx = W - R + 16;
   for (size_t i = 0; i < methods.size(); ++i)
-    s << "<circle cx='" << L + 14 << "' cy='" << T + 14 + 16 * i << "' r='5' fill='" << methodColour(methods[i])
-      << "'/><text x='" << L + 24 << "' y='" << T + 18 + 16 * i << "' font-size='12'>" << html(methods[i]) << "</text>";
-  s << "<text x='" << L + 14 << "' y='" << T + 18 + 16 * methods.size() << "' font-size='12' fill='#d62728'>"
-    << "- - Pareto front (open: uncompressed)</text>";
+    s << "<circle cx='" << lx << "' cy='" << T + 14 + 18 * i << "' r='5' fill='" << methodColour(methods[i])
+      << "'/><text x='" << lx + 10 << "' y='" << T + 18 + 18 * i << "' font-size='12'>" << html(methods[i]) << "</text>";
+  const double ly = T + 18 + 18 * methods.size();
+  s << "<circle cx='" << lx << "' cy='" << ly - 4 << "' r='5' fill='white' stroke='#1f77b4' stroke-width='2'/>"
+    << "<text x='" << lx + 10 << "' y='" << ly << "' font-size='12'>uncompressed</text>"
+    << "<line x1='" << lx - 6 << "' x2='" << lx + 6 << "' y1='" << ly + 14 << "' y2='" << ly + 14
+    << "' stroke='#d62728' stroke-width='1.5' stroke-dasharray='4 3'/><text x='" << lx + 10 << "' y='" << ly + 18
+    << "' font-size='12'>Pareto front</text>";
   s << "</svg>";
   return s.str();
 }
