@@ -8,7 +8,7 @@
 #include "gi_bounce_comp.spv.h"
 #include "gi_gather_comp.spv.h"
 #include "gi_gather_dense_comp.spv.h"
-#include "gi_gather_prepare_comp.spv.h"
+#include "gi_gather_wide_comp.spv.h"
 #include "gi_inject_comp.spv.h"
 #include "gi_spread_comp.spv.h"
 #include "gi_temporal_comp.spv.h"
@@ -18,6 +18,10 @@ namespace bounce::passes {
 namespace {
 
 constexpr uint32_t kGroup = 64;
+// gi_gather.glsl: rows per invocation of the compressed gather (block sizes are multiples), the
+// invocations of a workgroup, and the largest x its uniform-buffer variant reads (64 KiB, the
+// least maxUniformBufferRange Vulkan guarantees is 16 KiB: checked at construction).
+constexpr uint32_t kGatherRows = 8, kGatherGroup = 16, kGatherUniformX = 4096;
 constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
 
 uint32_t groups(uint32_t n) { return (n + kGroup - 1) / kGroup; }
@@ -68,6 +72,9 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     throw Error("radiosity: the bake's light-injection samples do not match its patches");
   vertices_ = renderVertexCount;
   samplesPerPatch_ = ps.samplesPerPatch;
+  if (samplesPerPatch_ > kGroup)
+    throw Error("radiosity: " + std::to_string(samplesPerPatch_) + " light-injection samples per patch (at most " +
+                std::to_string(kGroup) + ")");
   maxRange_ = std::min<VkDeviceSize>(ctx.properties().limits.maxStorageBufferRange, 1ull << 31);
   padded_ = (n_ + 63) / 64 * 64;
 
@@ -117,6 +124,9 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         throw Error("radiosity: the bake's compressed matrix does not match its patches");
       compressed_ = true;
       blockSize_ = m.blockSize;
+      if (blockSize_ == 0 || blockSize_ % kGatherRows != 0)
+        throw Error("radiosity: block size " + std::to_string(blockSize_) + " of the compressed matrix is not a multiple of " +
+                    std::to_string(kGatherRows));
       globalScale_ = m.globalScale;
       blockRowStart_ = storage(ctx, m.blockRowStart, "gi matrix block rows");
       blockColumn_ = storage(ctx, m.blockColumn, "gi matrix block columns");
@@ -128,12 +138,14 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       std::vector<float> columns(size_t(std::max(padded_, m.blockRows * m.blockSize)) * 4, 0.0f);
       std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
       columnColour_ = storage(ctx, columns, "gi matrix column colours");
-      scaled_ = zeroed(ctx, VkDeviceSize(columns.size()) * 4, "gi scaled primary radiosity");
-      prepare_ = vk::createComputePipeline(
-          ctx, spv_gi_gather_prepare_comp,
-          computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
-          sizeof(gpu::GiPush), "gi gather prep");
+      // x for the gather: a uniform buffer (all 64 KiB of the shader's array bound) where it fits.
+      uniformX_ = columns.size() / 4 <= kGatherUniformX &&
+                  ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
+      const VkDeviceSize xBytes = uniformX_ ? kGatherUniformX * 16 : VkDeviceSize(columns.size()) * 4;
+      scaled_ = vk::Buffer(ctx, xBytes, kStorage | (uniformX_ ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : 0),
+                           vk::MemoryUse::DeviceLocal, "gi scaled primary radiosity");
+      std::vector<uint8_t> zeros(xBytes, 0);
+      scaled_.upload(zeros.data(), xBytes);
       rowsForB0 = std::max(rowsForB0, m.blockRows * m.blockSize);
       // Chunks of whole block rows whose data fits one binding (offset aligned down).
       const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 4);
@@ -154,9 +166,10 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         br = end;
       }
       gather_ = vk::createComputePipeline(
-          ctx, spv_gi_gather_comp,
+          ctx, uniformX_ ? std::span<const uint32_t>(spv_gi_gather_comp) : std::span<const uint32_t>(spv_gi_gather_wide_comp),
           computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           uniformX_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
           sizeof(gpu::GiPush), "gi gather");
     } else {
@@ -202,6 +215,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       ctx, spv_gi_inject_comp,
       computeBindings({VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
                        VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
       sizeof(gpu::GiPush), "gi inject");
   spread_ = vk::createComputePipeline(
@@ -254,9 +268,15 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
   const fg::BufferHandle samples = import("gi samples", samples_);
   fg::BufferHandle b0 = import("gi primary radiosity", primary_);
   fg::BufferHandle h = import("gi patch irradiance", irradiance_);
+  // The compressed gather's x = B0 * column colours, written by the injection too.
+  fg::BufferHandle columns, x;
+  if (compressed_) {
+    columns = import("gi matrix column colours", columnColour_);
+    x = import("gi scaled primary radiosity", scaled_);
+  }
 
   struct Inject {
-    fg::BufferHandle ubo, patches, samples, b0;
+    fg::BufferHandle ubo, patches, samples, b0, columns, x;
     fg::ImageHandle cubes, maps;
   };
   const auto& inject = graph.addPass<Inject>(
@@ -268,6 +288,10 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
         d.patches = b.read(patches, fg::Access::StorageReadCompute);
         d.samples = b.read(samples, fg::Access::StorageReadCompute);
         d.b0 = b.write(b0, fg::Access::StorageWriteCompute);
+        if (compressed_) {
+          d.columns = b.read(columns, fg::Access::StorageReadCompute);
+          d.x = b.write(x, fg::Access::StorageWriteCompute);
+        }
       },
       [this](const Inject& d, fg::PassContext& pc) {
         vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, inject_.pipeline);
@@ -280,18 +304,24 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
             .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.patches))
             .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.samples))
             .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
+            // Without x (counts.w = 0) the shader reads and writes neither: bindings 6 and 7 get
+            // buffers the pass already declares.
+            .buffer(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(compressed_ ? d.columns : d.patches))
+            .buffer(7, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(compressed_ ? d.x : d.b0))
             .push(ctx_, pc.cmd, inject_);
         gpu::GiPush push{};
-        push.counts = glm::uvec4(n_, samplesPerPatch_, 0, 0);
+        const uint32_t perGroup = kGroup / samplesPerPatch_;  // whole patches per workgroup
+        push.counts = glm::uvec4(n_, samplesPerPatch_, perGroup, compressed_ ? 1u : 0u);
         pushConstants(pc.cmd, inject_, push);
-        vkCmdDispatch(pc.cmd, groups(n_), 1, 1);
+        vkCmdDispatch(pc.cmd, (n_ + perGroup - 1) / perGroup, 1, 1);
       });
   b0 = inject.b0;
+  x = inject.x;
 
   if (temporal_)
     h = temporal_->addToGraph(graph, b0, h);
   else if (options_.method == GiMethod::MultiBounce)
-    addGather(graph, b0, h);
+    addGather(graph, compressed_ ? x : b0, h);
   else
     addBounces(graph, patches, b0, h);
 
@@ -321,43 +351,16 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
   return spread.out;
 }
 
-void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::BufferHandle& h) {
+void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle x, fg::BufferHandle& h) {
   struct Gather {
     fg::BufferHandle m[3], colour, x, h;
   };
-  fg::BufferHandle m[3], colour, x = b0;
+  fg::BufferHandle m[3], colour;
   if (compressed_) {
     m[0] = graph.importBuffer("gi matrix block rows", blockRowStart_.buffer, {blockRowStart_.size});
     m[1] = graph.importBuffer("gi matrix block columns", blockColumn_.buffer, {blockColumn_.size});
     m[2] = graph.importBuffer("gi matrix blocks", blockData_.buffer, {blockData_.size});
     colour = graph.importBuffer("gi matrix row colours", rowColour_.buffer, {rowColour_.size});
-    const fg::BufferHandle columns =
-        graph.importBuffer("gi matrix column colours", columnColour_.buffer, {columnColour_.size});
-    struct Prepare {
-      fg::BufferHandle b0, columns, x;
-    };
-    const auto& prep = graph.addPass<Prepare>(
-        "gi gather prep",
-        [&](fg::PassBuilder& b, Prepare& d) {
-          d.b0 = b.read(b0, fg::Access::StorageReadCompute);
-          d.columns = b.read(columns, fg::Access::StorageReadCompute);
-          d.x = b.write(graph.importBuffer("gi scaled primary radiosity", scaled_.buffer, {scaled_.size}),
-                        fg::Access::StorageWriteCompute);
-        },
-        [this](const Prepare& d, fg::PassContext& pc) {
-          vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, prepare_.pipeline);
-          vk::DescriptorWrites()
-              .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
-              .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.columns))
-              .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.x))
-              .push(ctx_, pc.cmd, prepare_);
-          const uint32_t count = uint32_t(scaled_.size / 16);
-          gpu::GiPush push{};
-          push.counts = glm::uvec4(count, 0, 0, 0);
-          pushConstants(pc.cmd, prepare_, push);
-          vkCmdDispatch(pc.cmd, groups(count), 1, 1);
-        });
-    x = prep.x;
   } else {
     for (int c = 0; c < 3; ++c) m[c] = graph.importBuffer(c == 0 ? "gi matrix r" : c == 1 ? "gi matrix g" : "gi matrix b",
                                                          dense_[c].buffer, {dense_[c].size});
@@ -366,7 +369,7 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
       "gi gather",
       [&](fg::PassBuilder& b, Gather& d) {
         for (int c = 0; c < 3; ++c) d.m[c] = b.read(m[c], fg::Access::StorageReadCompute);
-        d.x = b.read(x, fg::Access::StorageReadCompute);
+        d.x = b.read(x, uniformX_ ? fg::Access::UniformBuffer : fg::Access::StorageReadCompute);
         if (compressed_) d.colour = b.read(colour, fg::Access::StorageReadCompute);
         d.h = b.write(h, fg::Access::StorageWriteCompute);
       },
@@ -384,7 +387,7 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
             for (uint32_t k = 0; k < 3; ++k)
               w.buffer(k, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[k]), c.offset, c.range);
           }
-          w.buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.x))
+          w.buffer(3, uniformX_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.x))
               .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
               .push(ctx_, pc.cmd, p);
           gpu::GiPush push{};
@@ -392,7 +395,12 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::Buff
                                     : glm::uvec4(n_, padded_, c.firstRow, 0);
           push.scale = glm::vec4(globalScale_, 0, 0, 0);
           pushConstants(pc.cmd, p, push);
-          vkCmdDispatch(pc.cmd, groups(c.rows), 1, 1);
+          if (compressed_) {
+            const uint32_t invocations = (c.rows + blockSize_ - 1) / blockSize_ * (blockSize_ / kGatherRows);
+            vkCmdDispatch(pc.cmd, (invocations + kGatherGroup - 1) / kGatherGroup, 1, 1);
+          } else {
+            vkCmdDispatch(pc.cmd, groups(c.rows), 1, 1);
+          }
         }
       });
   h = gather.h;

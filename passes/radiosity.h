@@ -1,10 +1,10 @@
 #pragma once
 // The radiosity GI nodes (issue 3; ../shared/design/methods.md sections 1 and 5):
 //   gi inject  - primary radiosity per patch B0 from the frame's lights, sampled through the
-//                shadow maps at the bake's sample points, plus emission
+//                shadow maps at the bake's sample points, plus emission (for the compressed
+//                matrix also x = B0 times its column colour factors, what the gather reads)
 //   gi gather  - incident indirect irradiance per patch H = T B0: one product with the
 //                multi-bounce matrix T (block-compressed or dense fp32), whatever the bounces
-//                (compressed: after "gi gather prep", B0 times the column colour factors)
 //     or gi bounce 1..K - the classic iterative gather (K products with F), the baseline
 //     or gi temporal prep + gi temporal - temporal radiosity (issue 5, TemporalGather below):
 //                Q alias-table samples per patch per frame, carried across frames
@@ -110,7 +110,8 @@ class RadiosityPasses {
     uint32_t firstWord = 0;              // compressed: word offset of the binding
   };
   std::vector<Chunk> rowChunks(uint32_t rowBytes) const;  // dense matrices (rows of rowBytes)
-  void addGather(fg::Graph& graph, fg::BufferHandle& b0, fg::BufferHandle& h);
+  // x: B0 (dense) or B0 * column colours (compressed, written by gi inject).
+  void addGather(fg::Graph& graph, fg::BufferHandle x, fg::BufferHandle& h);
   void addBounces(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle& b0, fg::BufferHandle& h);
 
   const vk::Context& ctx_;
@@ -118,12 +119,13 @@ class RadiosityPasses {
   uint32_t n_ = 0, padded_ = 0, vertices_ = 0, samplesPerPatch_ = 0;
   VkDeviceSize maxRange_ = 0;
   bool compressed_ = false;
+  bool uniformX_ = false;  // the compressed gather reads x from a uniform buffer (gi_gather.comp)
   uint32_t blockSize_ = 0;
   float globalScale_ = 1;
-  vk::Pipeline inject_, prepare_, gather_, gatherDense_, bounce_, spread_;
+  vk::Pipeline inject_, gather_, gatherDense_, bounce_, spread_;
   vk::Buffer uniforms_, patches_, samples_, weights_, primary_, irradiance_, ping_[2];
   vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_;  // compressed matrix
-  vk::Buffer scaled_;  // per frame: B0 * column colours
+  vk::Buffer scaled_;  // per frame: B0 * column colours (gi inject writes it)
   vk::Buffer dense_[3];                                  // dense matrix, or F (iterative) in [0]
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;

@@ -24,6 +24,24 @@ grep -q "digraph" "$out/graph.dot"
 grep -q "cornell.bounce-bake: loaded" "$out/light.txt"  # the bake of the first run is reused
 grep -E "^shadow maps +5 " "$out/light.txt"
 grep -E "^gi gather +5 " "$out/light.txt"
+# Temporal GI (--gi temporal, default --blend 0.9): under a static light the passes run while
+# the estimate settles (the walkthrough prints the frame count), then stop; with the moving
+# light they run on every frame. Same bake as the first run.
+"$wt" --headless --validation --frames 14 --size 64x64 --patches 256 --rays 256 --bake "$out/cornell.bounce-bake" \
+  --gi temporal --camera-path "$path" --out "$out/temporal" 2>&1 | tee "$out/temporal.txt"
+grep -q "cornell.bounce-bake: loaded" "$out/temporal.txt"
+settle=$(sed -n 's/.*settles in \([0-9]*\) frames.*/\1/p' "$out/temporal.txt")
+test "$settle" -gt 1 && test "$settle" -lt 14 || { echo "temporal GI: settle frames '$settle' not in 2..13"; exit 1; }
+for pass in "gi inject" "gi temporal prep" "gi temporal" "gi spread"; do
+  grep -E "^$pass +$settle " "$out/temporal.txt" || { echo "temporal GI: '$pass' did not run $settle times"; exit 1; }
+done
+grep -E "^forward +14 " "$out/temporal.txt"
+if grep -q "^gi gather" "$out/temporal.txt"; then echo "--gi temporal ran the gather"; exit 1; fi
+"$wt" --headless --validation --frames 5 --size 64x64 --patches 256 --rays 256 --bake "$out/cornell.bounce-bake" \
+  --gi temporal --camera-path "$(dirname "$path")/cornell-light.json" --out "$out/temporal-light" 2>&1 | tee "$out/temporal-light.txt"
+for pass in "gi inject" "gi temporal" "gi spread"; do
+  grep -E "^$pass +5 " "$out/temporal-light.txt" || { echo "temporal GI, moving light: '$pass' did not run 5 times"; exit 1; }
+done
 # Without GI: no bake, no GI passes.
 "$wt" --headless --frames 2 --size 64x64 --gi off --out "$out/nogi" | tee "$out/nogi.txt"
 if grep -q "^gi " "$out/nogi.txt"; then echo "--gi off ran GI passes"; exit 1; fi

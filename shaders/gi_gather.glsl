@@ -1,0 +1,73 @@
+// Body of the multi-bounce gather over the block-compressed transport matrix (format:
+// engine/bake/compression.h): H = T B0. gi_gather.comp reads x from a uniform buffer (up to
+// 4096 patches), gi_gather_wide.comp (BOUNCE_GATHER_X_STORAGE) from a storage buffer.
+// A dispatch covers the block rows from first row counts.z on and sees the block data from
+// word counts.w on (bindings are limited to 128 MiB on some devices, so large matrices come in
+// chunks).
+//
+// Shaped for lavapipe, where a load whose address differs between invocations costs a loop
+// over the 8 SIMD lanes (storage buffers) or a gather (uniform buffers): each invocation sums
+// kGatherRows rows of one block row (rows sub, sub + B / kGatherRows, ...), so the 3 x B
+// loads of x per block serve all of them, and reads x through a uniform buffer where it fits.
+// Every row's sum runs in the same order as with one row per invocation.
+#include "shared.h"
+
+const uint kGatherRows = 8u;  // passes/radiosity.cpp: kGatherRows (block sizes are multiples)
+
+layout(local_size_x = 16) in;
+
+layout(set = 0, binding = 0, std430) readonly buffer RowStart { uint blockRowStart[]; };
+layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]; };
+layout(set = 0, binding = 2, std430) readonly buffer Data { uint blockData[]; };
+// x = B0 * column colour factors (written by gi inject), padded to whole blocks.
+#ifdef BOUNCE_GATHER_X_STORAGE
+layout(set = 0, binding = 3, std430) readonly buffer Scaled { vec4 x[]; };
+#else
+layout(set = 0, binding = 3, std140) uniform Scaled { vec4 x[4096]; };  // 64 KiB bound
+#endif
+layout(set = 0, binding = 4, std430) writeonly buffer Irradiance { vec4 h[]; };
+layout(set = 0, binding = 5, std430) readonly buffer RowColour { vec4 rowColour[]; };
+
+// counts = (patches, block size B, first row (a block row's first), first word of the binding)
+layout(push_constant) uniform Push { GiPush push; };
+
+void main() {
+  uint B = push.counts.y;
+  uint stride = B / kGatherRows;  // invocations per block row
+  uint g = gl_GlobalInvocationID.x;
+  uint blockRow = push.counts.z / B + g / stride;
+  uint sub = g % stride;
+  uint firstRow = blockRow * B;
+  if (firstRow >= push.counts.x) return;
+  uint wordsPerBlock = 3u + B * B / 4u;
+  vec3 sum[kGatherRows];
+  for (uint r = 0u; r < kGatherRows; ++r) sum[r] = vec3(0);
+  for (uint k = blockRowStart[blockRow]; k < blockRowStart[blockRow + 1u]; ++k) {
+    uint base = k * wordsPerBlock - push.counts.w;
+    vec2 w0 = unpackHalf2x16(blockData[base]), w1 = unpackHalf2x16(blockData[base + 1u]),
+         w2 = unpackHalf2x16(blockData[base + 2u]);
+    vec3 scale = vec3(w0, w1.x), offset = vec3(w1.y, w2);
+    uint col0 = blockColumn[k] * B;
+    vec3 accU[kGatherRows], accT[kGatherRows];  // sum u x and sum t x, u = t^2, t = q / 255
+    for (uint r = 0u; r < kGatherRows; ++r) {
+      accU[r] = vec3(0);
+      accT[r] = vec3(0);
+    }
+    for (uint w = 0u; w < B / 4u; ++w) {
+      uint col = col0 + 4u * w;
+      vec3 x0 = x[col].rgb, x1 = x[col + 1u].rgb, x2 = x[col + 2u].rgb, x3 = x[col + 3u].rgb;
+      for (uint r = 0u; r < kGatherRows; ++r) {
+        uint inBlock = sub + r * stride;
+        vec4 t = vec4(unpackUnorm4x8(blockData[base + 3u + inBlock * (B / 4u) + w]));
+        vec4 u = t * t;
+        accU[r] += u.x * x0 + u.y * x1 + u.z * x2 + u.w * x3;
+        accT[r] += t.x * x0 + t.y * x1 + t.z * x2 + t.w * x3;
+      }
+    }
+    for (uint r = 0u; r < kGatherRows; ++r) sum[r] += scale * accU[r] + offset * accT[r];
+  }
+  for (uint r = 0u; r < kGatherRows; ++r) {
+    uint row = firstRow + sub + r * stride;
+    if (row < push.counts.x) h[row] = vec4(rowColour[row].rgb * sum[r] * push.scale.x, 0.0);
+  }
+}
