@@ -130,7 +130,17 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       globalScale_ = m.globalScale;
       blockRowStart_ = storage(ctx, m.blockRowStart, "gi matrix block rows");
       blockColumn_ = storage(ctx, m.blockColumn, "gi matrix block columns");
-      blockData_ = storage(ctx, m.blockData, "gi matrix blocks");
+      {
+        // Each block on 16 bytes for the gather's uvec4 loads: its 3 header words, a zero, the
+        // codes (B * B / 4 words, a multiple of 4 for B a multiple of 8).
+        const size_t W = m.wordsPerBlock(), gpuW = W + 1;
+        std::vector<uint32_t> data(m.blockCount() * gpuW, 0);
+        for (size_t b = 0; b < m.blockCount(); ++b) {
+          std::copy_n(m.blockData.begin() + b * W, 3, data.begin() + b * gpuW);
+          std::copy_n(m.blockData.begin() + b * W + 3, W - 3, data.begin() + b * gpuW + 4);
+        }
+        blockData_ = storage(ctx, data, "gi matrix blocks");
+      }
       if (m.rowColour.size() != size_t(n_) * 4 || m.columnColour.size() != size_t(n_) * 4)
         throw Error("radiosity: the bake's compressed matrix lacks its colour factors");
       rowColour_ = storage(ctx, m.rowColour, "gi matrix row colours");
@@ -148,8 +158,8 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       scaled_.upload(zeros.data(), xBytes);
       rowsForB0 = std::max(rowsForB0, m.blockRows * m.blockSize);
       // Chunks of whole block rows whose data fits one binding (offset aligned down).
-      const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 4);
-      const uint64_t W = m.wordsPerBlock();
+      const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 16);
+      const uint64_t W = m.wordsPerBlock() + 1;  // as laid out above
       uint32_t br = 0;
       while (br < m.blockRows) {
         const VkDeviceSize start = VkDeviceSize(m.blockRowStart[br]) * W * 4 / align * align;
@@ -161,7 +171,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         c.offset = start;
         c.range = std::max<VkDeviceSize>(VkDeviceSize(m.blockRowStart[end]) * W * 4 - start, 4);
         if (c.range > maxRange_) throw Error("radiosity: one block row of the matrix exceeds the device's binding size");
-        c.firstWord = uint32_t(start / 4);
+        c.firstWord = uint32_t(start / 16);  // in uvec4 (start is a multiple of 16)
         chunks_.push_back(c);
         br = end;
       }

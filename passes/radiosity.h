@@ -107,7 +107,7 @@ class RadiosityPasses {
   struct Chunk {
     uint32_t firstRow = 0, rows = 0;
     VkDeviceSize offset = 0, range = 0;  // bytes of the matrix binding
-    uint32_t firstWord = 0;              // compressed: word offset of the binding
+    uint32_t firstWord = 0;              // compressed: uvec4 offset of the binding
   };
   std::vector<Chunk> rowChunks(uint32_t rowBytes) const;  // dense matrices (rows of rowBytes)
   // x: B0 (dense) or B0 * column colours (compressed, written by gi inject).

@@ -2,7 +2,7 @@
 // engine/bake/compression.h): H = T B0. gi_gather.comp reads x from a uniform buffer (up to
 // 4096 patches), gi_gather_wide.comp (BOUNCE_GATHER_X_STORAGE) from a storage buffer.
 // A dispatch covers the block rows from first row counts.z on and sees the block data from
-// word counts.w on (bindings are limited to 128 MiB on some devices, so large matrices come in
+// uvec4 counts.w on (bindings are limited to 128 MiB on some devices, so large matrices come in
 // chunks).
 //
 // Shaped for lavapipe, where a load whose address differs between invocations costs a loop
@@ -18,7 +18,9 @@ layout(local_size_x = 16) in;
 
 layout(set = 0, binding = 0, std430) readonly buffer RowStart { uint blockRowStart[]; };
 layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]; };
-layout(set = 0, binding = 2, std430) readonly buffer Data { uint blockData[]; };
+// Per block on the GPU: its 3 header words and a zero, then the codes (B / 4 words per row), so
+// a block starts on 16 bytes and a 16-wide row is one uvec4 (passes/radiosity.cpp lays it out).
+layout(set = 0, binding = 2, std430) readonly buffer Data { uvec4 blockData[]; };
 // x = B0 * column colour factors (written by gi inject), padded to whole blocks.
 #ifdef BOUNCE_GATHER_X_STORAGE
 layout(set = 0, binding = 3, std430) readonly buffer Scaled { vec4 x[]; };
@@ -28,26 +30,29 @@ layout(set = 0, binding = 3, std140) uniform Scaled { vec4 x[4096]; };  // 64 Ki
 layout(set = 0, binding = 4, std430) writeonly buffer Irradiance { vec4 h[]; };
 layout(set = 0, binding = 5, std430) readonly buffer RowColour { vec4 rowColour[]; };
 
-// counts = (patches, block size B, first row (a block row's first), first word of the binding)
+// counts = (patches, block size B, first row (a block row's first), first uvec4 of the binding)
 layout(push_constant) uniform Push { GiPush push; };
 
-void main() {
-  uint B = push.counts.y;
+// B is 16 or 8, a constant once inlined (main), so the loops unroll and every code word is a
+// fixed component of a row's uvec4.
+void gatherRows(uint B) {
   uint stride = B / kGatherRows;  // invocations per block row
   uint g = gl_GlobalInvocationID.x;
   uint blockRow = push.counts.z / B + g / stride;
   uint sub = g % stride;
   uint firstRow = blockRow * B;
   if (firstRow >= push.counts.x) return;
-  uint wordsPerBlock = 3u + B * B / 4u;
+  uint quadsPerBlock = 1u + B * B / 16u;
   vec3 sum[kGatherRows];
   for (uint r = 0u; r < kGatherRows; ++r) sum[r] = vec3(0);
   for (uint k = blockRowStart[blockRow]; k < blockRowStart[blockRow + 1u]; ++k) {
-    uint base = k * wordsPerBlock - push.counts.w;
-    vec2 w0 = unpackHalf2x16(blockData[base]), w1 = unpackHalf2x16(blockData[base + 1u]),
-         w2 = unpackHalf2x16(blockData[base + 2u]);
+    uint base = k * quadsPerBlock - push.counts.w;
+    uvec4 header = blockData[base];
+    vec2 w0 = unpackHalf2x16(header.x), w1 = unpackHalf2x16(header.y), w2 = unpackHalf2x16(header.z);
     vec3 scale = vec3(w0, w1.x), offset = vec3(w1.y, w2);
     uint col0 = blockColumn[k] * B;
+    uvec4 codes[kGatherRows];  // the uvec4 holding each row's codes (B = 8: two rows share one)
+    for (uint r = 0u; r < kGatherRows; ++r) codes[r] = blockData[base + 1u + (sub + r * stride) * B / 16u];
     vec3 accU[kGatherRows], accT[kGatherRows];  // sum u x and sum t x, u = t^2, t = q / 255
     for (uint r = 0u; r < kGatherRows; ++r) {
       accU[r] = vec3(0);
@@ -58,7 +63,8 @@ void main() {
       vec3 x0 = x[col].rgb, x1 = x[col + 1u].rgb, x2 = x[col + 2u].rgb, x3 = x[col + 3u].rgb;
       for (uint r = 0u; r < kGatherRows; ++r) {
         uint inBlock = sub + r * stride;
-        vec4 t = vec4(unpackUnorm4x8(blockData[base + 3u + inBlock * (B / 4u) + w]));
+        uint word = B == 16u ? w : (inBlock & 1u) * 2u + w;  // B = 8: stride 1, inBlock = r
+        vec4 t = vec4(unpackUnorm4x8(codes[r][word]));
         vec4 u = t * t;
         accU[r] += u.x * x0 + u.y * x1 + u.z * x2 + u.w * x3;
         accT[r] += t.x * x0 + t.y * x1 + t.z * x2 + t.w * x3;
@@ -70,4 +76,11 @@ void main() {
     uint row = firstRow + sub + r * stride;
     if (row < push.counts.x) h[row] = vec4(rowColour[row].rgb * sum[r] * push.scale.x, 0.0);
   }
+}
+
+void main() {
+  if (push.counts.y == 16u)
+    gatherRows(16u);
+  else
+    gatherRows(8u);
 }
