@@ -11,6 +11,7 @@
 #include "gi_gather_wide_comp.spv.h"
 #include "gi_inject_comp.spv.h"
 #include "gi_spread_comp.spv.h"
+#include "gi_spread_wide_comp.spv.h"
 #include "gi_temporal_comp.spv.h"
 #include "gi_temporal_prep_comp.spv.h"
 
@@ -219,7 +220,15 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         sizeof(gpu::GiPush), "gi bounce");
   }
   primary_ = zeroed(ctx, VkDeviceSize(rowsForB0) * 16, "gi primary radiosity");
-  irradiance_ = zeroed(ctx, VkDeviceSize(padded_) * 16, "gi patch irradiance");
+  // H: the spread reads it from a uniform buffer (all 64 KiB of the shader's array) where it fits.
+  uniformH_ = padded_ <= kGatherUniformX && ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
+  {
+    const VkDeviceSize bytes = uniformH_ ? kGatherUniformX * 16 : VkDeviceSize(padded_) * 16;
+    irradiance_ = vk::Buffer(ctx, bytes, kStorage | (uniformH_ ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : 0),
+                             vk::MemoryUse::DeviceLocal, "gi patch irradiance");
+    std::vector<uint8_t> zeros(bytes, 0);
+    irradiance_.upload(zeros.data(), bytes);
+  }
 
   inject_ = vk::createComputePipeline(
       ctx, spv_gi_inject_comp,
@@ -229,8 +238,9 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
       sizeof(gpu::GiPush), "gi inject");
   spread_ = vk::createComputePipeline(
-      ctx, spv_gi_spread_comp,
-      computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+      ctx, uniformH_ ? std::span<const uint32_t>(spv_gi_spread_comp) : std::span<const uint32_t>(spv_gi_spread_wide_comp),
+      computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                       uniformH_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
       sizeof(gpu::GiPush), "gi spread");
   shadowSampler_ = vk::createSampler(ctx, VK_FILTER_LINEAR, VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE, true);
@@ -343,14 +353,14 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
       "gi spread",
       [&](fg::PassBuilder& b, Spread& d) {
         d.weights = b.read(weights, fg::Access::StorageReadCompute);
-        d.h = b.read(h, fg::Access::StorageReadCompute);
+        d.h = b.read(h, uniformH_ ? fg::Access::UniformBuffer : fg::Access::StorageReadCompute);
         d.out = b.write(vertexIndirect, fg::Access::StorageWriteCompute);
       },
       [this](const Spread& d, fg::PassContext& pc) {
         vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, spread_.pipeline);
         vk::DescriptorWrites()
             .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.weights))
-            .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+            .buffer(1, uniformH_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
             .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
             .push(ctx_, pc.cmd, spread_);
         gpu::GiPush push{};

@@ -119,7 +119,8 @@ class RadiosityPasses {
   uint32_t n_ = 0, padded_ = 0, vertices_ = 0, samplesPerPatch_ = 0;
   VkDeviceSize maxRange_ = 0;
   bool compressed_ = false;
-  bool uniformX_ = false;  // the compressed gather reads x from a uniform buffer (gi_gather.comp)
+  bool uniformX_ = false;
+  bool uniformH_ = false;  // the spread reads H from a uniform buffer (gi_spread.comp)  // the compressed gather reads x from a uniform buffer (gi_gather.comp)
   uint32_t blockSize_ = 0;
   float globalScale_ = 1;
   vk::Pipeline inject_, gather_, gatherDense_, bounce_, spread_;

@@ -1,23 +1,5 @@
 #version 450
-// Patch irradiance to render vertices: each vertex blends up to 4 patches (weights from the
-// bake), giving the per-vertex indirect irradiance forward shading multiplies by the pixel's
-// albedo.
+// Patch irradiance to render vertices, H in a uniform buffer (at most 4096 patches):
+// gi_spread.glsl.
 #extension GL_GOOGLE_include_directive : require
-#include "shared.h"
-
-layout(local_size_x = 64) in;
-
-layout(set = 0, binding = 0, std430) readonly buffer Weights { GiVertexWeights weights[]; };
-layout(set = 0, binding = 1, std430) readonly buffer Irradiance { vec4 h[]; };
-layout(set = 0, binding = 2, std430) writeonly buffer Indirect { vec4 indirect[]; };
-
-layout(push_constant) uniform Push { GiPush push; };  // counts.x = vertices
-
-void main() {
-  uint v = gl_GlobalInvocationID.x;
-  if (v >= push.counts.x) return;
-  GiVertexWeights w = weights[v];
-  vec3 e = w.weights.x * h[w.patches.x].rgb + w.weights.y * h[w.patches.y].rgb +
-           w.weights.z * h[w.patches.z].rgb + w.weights.w * h[w.patches.w].rgb;
-  indirect[v] = vec4(e, 0.0);
-}
+#include "gi_spread.glsl"
