@@ -570,7 +570,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       if (mbMs.count(2) && mbMs.count(8)) sum["multibounce_k8_over_k2"] = mbMs[8] / mbMs[2];
       if (mbMs.count(3) && iterMs.count(3)) sum["iterative_k3_over_multibounce_k3"] = iterMs[3] / mbMs[3];
       if (temporalMs > 0 && mbMs.count(temporalK)) sum["multibounce_over_temporal_q32"] = mbMs[temporalK] / temporalMs;
-      // gi gather prep + gi gather over gi temporal prep + gi temporal, at Q = 32 (issue 5's target)
+      // gi gather over gi temporal prep + gi temporal, at Q = 32 (issue 5's target)
       if (temporalGatherRatio > 0) sum["gather_over_temporal_q32"] = temporalGatherRatio;
       if (compressedBytes > 0) {
         sum["compression_ratio_inf"] = denseBytes / compressedBytes;
