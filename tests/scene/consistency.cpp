@@ -32,6 +32,7 @@
 #include "engine/scene/scene.h"
 #include "passes/renderer.h"
 #include "tests/support/vulkan_test.h"
+#include "tests/support/quad_scene.h"
 
 using namespace bounce;
 
@@ -221,35 +222,7 @@ TEST_F(Consistency, SponzaDirectLightMatchesTheReference) {
 
 // --- the reference's two additions the comparison relies on, on scenes built in code ---------
 
-struct Builder {
-  scene::Scene s;
-  uint32_t material(glm::vec3 albedo, int texture = -1) {
-    scene::Material m;
-    m.baseColorFactor = glm::vec4(albedo, 1.0f);
-    m.baseColorTexture = texture;
-    m.meanAlbedo = albedo;
-    s.materials.push_back(m);
-    return uint32_t(s.materials.size() - 1);
-  }
-  // Corners c -+ u -+ v, front towards cross(u, v), uv (0,0) at c - u - v to (1,1).
-  void quad(glm::vec3 c, glm::vec3 u, glm::vec3 v, uint32_t mat) {
-    const glm::vec3 n = glm::normalize(glm::cross(u, v));
-    const uint32_t base = uint32_t(s.vertices.size());
-    const glm::vec3 p[4] = {c - u - v, c + u - v, c + u + v, c - u + v};
-    const glm::vec2 uv[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-    for (int i = 0; i < 4; ++i) {
-      s.vertices.push_back({p[i], n, uv[i]});
-      s.bounds.extend(p[i]);
-    }
-    scene::Primitive prim;
-    prim.firstIndex = uint32_t(s.indices.size());
-    prim.indexCount = 6;
-    prim.material = mat;
-    prim.name = "quad" + std::to_string(s.primitives.size());
-    for (uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) s.indices.push_back(base + i);
-    s.primitives.push_back(prim);
-  }
-};
+using Builder = test::QuadScene;
 
 camera::CameraPose lookingDown(float height, float yfovDegrees) {
   camera::CameraPose pose;
@@ -317,7 +290,7 @@ TEST(ConsistencyReference, CameraRaysFilterMinifiedTexturesOverTheMipChain) {
       p[3] = 255;
     }
   b.s.textures.push_back(checker);
-  b.quad({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, b.material(glm::vec3(1.0f), 0));
+  b.quad({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, b.material(glm::vec3(1.0f), glm::vec3(0), false, 0));
   const pathtrace::PathTracer tracer(b.s);
   auto floorStats = [&](bool footprint) {
     pathtrace::PathTraceSettings s;
