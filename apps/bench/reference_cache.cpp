@@ -113,9 +113,9 @@ ReferenceImages loadOrRenderReference(const std::filesystem::path& cacheDir, con
   std::filesystem::rename(tmp, out.dir, ec);
   if (ec) throw Error(out.dir.string() + ": cannot store the reference (" + ec.message() + ")");
   if (log) {
-    char buf[96];
-    std::snprintf(buf, sizeof buf, ": %s; rendered %u spp in %.1f s", why.c_str(), r.samples, r.seconds);
-    *log = out.dir.string() + buf;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "; rendered %u spp in %.1f s", r.samples, r.seconds);
+    *log = out.dir.string() + ": " + why + buf;  // `why` may hold long paths: not through the buffer
   }
   return out;
 }
