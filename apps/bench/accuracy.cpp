@@ -22,6 +22,14 @@ image::ImageRGBA8 displayImage(const image::ImageRGBA32F& linear, const colour::
   return image::quantizeToRgba8(encoded);
 }
 
+// Mean linear luminance of an image.
+double meanLuminance(const image::ImageRGBA32F& img) {
+  double sum = 0;
+  for (size_t i = 0; i < img.pixelCount(); ++i)
+    sum += metrics::linearLuminance(img.pixels[i * 4], img.pixels[i * 4 + 1], img.pixels[i * 4 + 2]);
+  return img.pixelCount() ? sum / double(img.pixelCount()) : 0.0;
+}
+
 nlohmann::json accuracyFields(const FrameSet& ours, const FrameSet& reference, const colour::DisplayTransform& display) {
   nlohmann::json j;
   const image::ImageRGBA8 full = displayImage(ours.full, display), refFull = displayImage(reference.full, display);
@@ -35,6 +43,8 @@ nlohmann::json accuracyFields(const FrameSet& ours, const FrameSet& reference, c
   j["psnr_indirect"] = metrics::psnrForJson(metrics::psnrDisplay(ind, refInd));
   j["ssim_indirect_linear"] = metrics::ssimLinearLuminance(ours.indirect, reference.indirect).mean;
   j["rel_mse_indirect"] = metrics::relativeMse(ours.indirect, reference.indirect);
+  const double refIndirect = meanLuminance(reference.indirect);
+  if (refIndirect > 0) j["indirect_energy_ratio"] = meanLuminance(ours.indirect) / refIndirect;
   j["ssim_direct"] =
       metrics::ssimDisplay(displayImage(ours.direct, display), displayImage(reference.direct, display)).mean;
   return j;

@@ -27,6 +27,8 @@ image::ImageRGBA8 displayImage(const image::ImageRGBA32F& linear, const colour::
 //   ssim_indirect, psnr_indirect     display image of the indirect light alone
 //   ssim_indirect_linear, rel_mse_indirect
 //   ssim_direct                      display SSIM of the direct-only frames (consistency)
+//   indirect_energy_ratio            mean linear luminance of our indirect image over the
+//                                    reference's (1: the same amount of bounced light)
 nlohmann::json accuracyFields(const FrameSet& ours, const FrameSet& reference, const colour::DisplayTransform& display);
 
 }  // namespace bounce::bench

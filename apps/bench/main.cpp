@@ -359,8 +359,9 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
   s.accuracy = o.accuracy;
   if (!o.reportDir.empty()) s.imageDir = std::filesystem::path(o.reportDir) / slug(s.label);
 
+  const uint64_t sceneHash = scene::hashScene(s.source);  // the reference's key and the bakes'
   if (s.accuracy) {
-    ReferenceRequest req{&s.source, s.frame.camera, s.frame.lights};
+    ReferenceRequest req{&s.source, sceneHash, s.frame.camera, s.frame.lights};
     req.settings.width = s.extent.width;
     req.settings.height = s.extent.height;
     req.settings.spp = referenceSpp(o, name);
@@ -386,7 +387,6 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
     out["references"][s.label] = rj;
   }
 
-  const uint64_t sceneHash = scene::hashScene(s.source);
   for (uint32_t target : patchTargets(o, name)) {
     std::printf("%s: %u patches target\n", s.label.c_str(), target);
     double t0 = seconds();

@@ -40,7 +40,7 @@ std::string referenceKey(const ReferenceRequest& r) {
   if (!r.scene) throw Error("reference request without a scene");
   std::ostringstream k;
   k << "path tracer revision " << kPathTracerRevision << "\n";
-  k << "scene " << std::hex << scene::hashScene(*r.scene) << std::dec << "\n";
+  k << "scene " << std::hex << r.sceneHash << std::dec << "\n";
   k << "camera " << hex(r.camera.position) << " " << hex(r.camera.orientation.w) << " "
     << hex(r.camera.orientation.x) << " " << hex(r.camera.orientation.y) << " " << hex(r.camera.orientation.z)
     << " " << hex(r.camera.yfov) << "\n";

@@ -24,6 +24,7 @@ inline constexpr int kPathTracerRevision = 2;  // 2: camera-ray textures over th
 
 struct ReferenceRequest {
   const scene::Scene* scene = nullptr;
+  uint64_t sceneHash = 0;  // scene::hashScene(*scene): the caller has it (the bakes need it too)
   camera::CameraPose camera;
   std::vector<scene::Light> lights;
   pathtrace::PathTraceSettings settings;  // jobs is not part of the identity

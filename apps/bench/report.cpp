@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "engine/error.h"
@@ -18,7 +19,7 @@ const std::vector<std::string> kColumns = {
     "scene", "method", "patches", "target_patches", "rays_per_patch", "bounces", "compression", "Q", "w",
     "width", "height", "frames", "gi_ms", "frame_ms", "gi_bytes", "bake_s_total", "ssim", "ssim_linear", "psnr",
     "rel_mse", "ssim_indirect", "ssim_indirect_linear", "psnr_indirect", "rel_mse_indirect", "ssim_direct",
-    "rel_error_mean", "rel_error_max", "lag_frames", "flicker", "pareto"};
+    "indirect_energy_ratio", "rel_error_mean", "rel_error_max", "lag_frames", "flicker", "pareto"};
 
 // A record's field by column name: params and resolution are flattened.
 json field(const json& r, const std::string& column) {
@@ -87,6 +88,19 @@ bool plottable(const json& r, const std::string& y) {
          r["gi_ms"].get<double>() > 0;
 }
 
+// The Pareto front of `records` in (gi_ms, y), fastest first: sorted by time (ties: the more
+// accurate first), each record more accurate than every faster one.
+std::vector<const json*> paretoFront(std::vector<const json*> records, const std::string& y) {
+  std::sort(records.begin(), records.end(), [&](const json* a, const json* b) {
+    const double ta = (*a)["gi_ms"], tb = (*b)["gi_ms"];
+    return ta != tb ? ta < tb : (*a)[y].get<double>() > (*b)[y].get<double>();
+  });
+  std::vector<const json*> front;
+  for (const json* r : records)
+    if (front.empty() || (*r)[y].get<double>() > (*front.back())[y].get<double>()) front.push_back(r);
+  return front;
+}
+
 // Accuracy (y, SSIM) against GI ms per frame (x, log scale) of one scene's records.
 std::string plot(const std::vector<const json*>& records, const std::string& y, const std::string& title) {
   constexpr double W = 800, H = 400, L = 64, R = 176, T = 32, B = 48;  // legend in the right margin
@@ -133,21 +147,12 @@ std::string plot(const std::vector<const json*>& records, const std::string& y, 
   s << "<text x='" << (L + W - R) / 2 << "' y='" << H - 10 << "' text-anchor='middle'>GI GPU ms per frame (log)</text>";
   s << "<text transform='translate(16," << (T + H - B) / 2 << ") rotate(-90)' text-anchor='middle'>" << y
     << "</text>";
-  // Pareto front of this y: sorted by time, each point more accurate than every faster one.
-  std::vector<const json*> sorted = pts;
-  std::sort(sorted.begin(), sorted.end(), [&](const json* a, const json* b) {
-    const double ta = (*a)["gi_ms"], tb = (*b)["gi_ms"];
-    return ta != tb ? ta < tb : (*a)[y].get<double>() > (*b)[y].get<double>();
-  });
   std::string path;
-  double best = -1;
-  for (const json* r : sorted)
-    if ((*r)[y].get<double>() > best) {
-      best = (*r)[y];
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%s%.1f,%.1f", path.empty() ? "M" : " L", px((*r)["gi_ms"]), py(best));
-      path += buf;
-    }
+  for (const json* r : paretoFront(pts, y)) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%s%.1f,%.1f", path.empty() ? "M" : " L", px((*r)["gi_ms"]), py((*r)[y]));
+    path += buf;
+  }
   s << "<path d='" << path << "' fill='none' stroke='#d62728' stroke-width='1.5' stroke-dasharray='4 3'/>";
   for (const json* r : pts) {
     const bool uncompressed = field(*r, "compression") == "none";  // drawn open
@@ -198,20 +203,15 @@ std::string recordLabel(const json& r) {
 }
 
 void markPareto(json& doc) {
-  json& recs = doc["records"];
-  for (json& r : recs) {
-    if (!plottable(r, "ssim")) continue;
-    bool dominated = false;
-    for (const json& o : recs) {
-      if (&o == &r || !plottable(o, "ssim") || o["scene"] != r["scene"]) continue;
-      const double t = r["gi_ms"], a = r["ssim"], to = o["gi_ms"], ao = o["ssim"];
-      if (to <= t && ao >= a && (to < t || ao > a)) {
-        dominated = true;
-        break;
-      }
-    }
-    r["pareto"] = !dominated;
+  std::set<const json*> front;
+  for (const std::string& scene : scenesOf(doc)) {
+    std::vector<const json*> recs;
+    for (const json& r : doc["records"])
+      if (r.value("scene", "") == scene && plottable(r, "ssim")) recs.push_back(&r);
+    for (const json* r : paretoFront(recs, "ssim")) front.insert(r);
   }
+  for (json& r : doc["records"])
+    if (plottable(r, "ssim")) r["pareto"] = front.count(&r) > 0;
 }
 
 void writeCsv(const std::filesystem::path& path, const json& doc) {

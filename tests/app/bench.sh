@@ -42,9 +42,13 @@ for r in recs:
     for k in ("ssim", "ssim_indirect", "ssim_linear", "ssim_indirect_linear", "ssim_direct"):
         assert 0.0 < r[k] <= 1.0, (k, r[k])
     assert r["ssim"] < 0.999, "an 8-spp reference cannot match this closely"
+    assert 0.1 < r["indirect_energy_ratio"] < 2.0, r["indirect_energy_ratio"]
     assert r["gi_ms"] > 0 and r["frame_ms"] >= r["gi_ms"]
     for key in ("full", "error", "indirect", "error_indirect"):
         assert r["images"][key].endswith(".png")
+# More bounces carry more of the reference's bounced light (one bounce misses about half here).
+ratio = {r["params"]["bounces"]: r["indirect_energy_ratio"] for r in recs if r["method"] == "multibounce"}
+assert ratio[1] < ratio[3] < ratio["inf"] <= 1.1, ratio
 front = [r for r in recs if r["pareto"]]
 assert front, "no Pareto record"
 for a in front:   # no Pareto record is dominated by another record
