@@ -375,7 +375,13 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
     std::printf("%s: reference %s\n", s.label.c_str(), log.c_str());
     s.reference = {ref.full, ref.direct, ref.indirect};
     json rj = {{"spp", ref.spp}, {"width", s.extent.width}, {"height", s.extent.height}, {"cached", ref.cached},
-               {"render_s", ref.seconds}, {"cache", ref.dir.string()}};
+               {"rendered_spp", ref.renderedSpp}, {"render_s", ref.seconds}, {"cache", ref.dir.string()}};
+    // The noise floor: SSIM of the even-sample half against the odd-sample half (each spp / 2).
+    rj["half_spp"] = ref.halfSpp[0];
+    rj["self_ssim_half"] =
+        metrics::ssimDisplay(displayImage(ref.halves[0], s.display), displayImage(ref.halves[1], s.display)).mean;
+    std::printf("%s: reference halves (%u spp each) agree to SSIM %.3f\n", s.label.c_str(), ref.halfSpp[0],
+                rj["self_ssim_half"].get<double>());
     if (!s.imageDir.empty()) {
       const std::string dir = s.imageDir.filename().string();
       savePng(s.imageDir / "reference.png", displayImage(ref.full, s.display));

@@ -64,8 +64,11 @@ and settings.
   --size           image size (default: Cornell 512x512, other scenes 1280x720)
   --quick          one patch count (the first; Cornell 1024), 1024 rays, bounces 1,3,8,inf,
                    Q 8,32, 5 frames, a 512-spp (Cornell) or 64-spp reference: a few minutes on 2 cores
-  --reference-spp  samples per pixel of the reference (default Cornell 1024, others 256)
-  --reference-cache  where references are kept (default out/reference-cache)
+  --reference-spp  samples per pixel of the reference (default 1024; Sponza at 256 spp agrees
+                   with another 256-spp render only to SSIM 0.85). A cached render with fewer
+                   samples is continued, one with more is used as it is
+  --reference-cache  where references are kept (default out/reference-cache); an interrupted
+                   reference keeps its completed samples there
   --no-reference   timings only (no accuracy fields)
   --json           the benchmark records (../shared/design/bench-records.md)
   --csv            the same records as a table (default: the JSON path with .csv)
@@ -162,7 +165,7 @@ std::vector<uint32_t> patchTargets(const Options& o, const std::string& scene) {
 uint32_t referenceSpp(const Options& o, const std::string& scene) {
   if (o.referenceSpp) return o.referenceSpp;
   const bool cornell = scene == "cornell-box";
-  return o.quick ? (cornell ? 512 : 64) : (cornell ? 1024 : 256);
+  return o.quick ? (cornell ? 512 : 64) : 1024;
 }
 
 }  // namespace bounce::bench

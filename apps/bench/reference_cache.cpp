@@ -32,14 +32,24 @@ std::string readText(const std::filesystem::path& p) {
   return f ? ss.str() : std::string();
 }
 
-const char* kImages[3] = {"full.exr", "direct.exr", "indirect.exr"};
+const char* kImages[5] = {"full.exr", "direct.exr", "indirect.exr", "even.exr", "odd.exr"};
+
+// (a n + b m) / (n + m) per pixel: two renders of disjoint samples as one.
+image::ImageRGBA32F weighted(const image::ImageRGBA32F& a, uint32_t n, const image::ImageRGBA32F& b, uint32_t m) {
+  if (n == 0) return b;
+  if (m == 0) return a;
+  image::ImageRGBA32F out = a;
+  const double wa = double(n) / double(n + m), wb = double(m) / double(n + m);
+  for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = float(wa * a.pixels[i] + wb * b.pixels[i]);
+  return out;
+}
 
 }  // namespace
 
 std::string referenceKey(const ReferenceRequest& r) {
   if (!r.scene) throw Error("reference request without a scene");
   std::ostringstream k;
-  k << "path tracer revision " << kPathTracerRevision << "\n";
+  k << "path tracer revision " << kPathTracerRevision << "\ncache layout " << kReferenceCacheLayout << "\n";
   k << "scene " << std::hex << r.sceneHash << std::dec << "\n";
   k << "camera " << hex(r.camera.position) << " " << hex(r.camera.orientation.w) << " "
     << hex(r.camera.orientation.x) << " " << hex(r.camera.orientation.y) << " " << hex(r.camera.orientation.z)
@@ -49,8 +59,8 @@ std::string referenceKey(const ReferenceRequest& r) {
       << hex(l.direction) << " " << hex(l.range) << " " << hex(l.innerConeAngle) << " " << hex(l.outerConeAngle)
       << " " << hex(l.extentU) << " " << hex(l.extentV) << "\n";
   const pathtrace::PathTraceSettings& s = r.settings;
-  k << "size " << s.width << "x" << s.height << "\nspp " << s.spp << "\nbounces " << s.maxBounces
-    << "\nroulette " << s.rrStart << "\nseed " << s.seed << "\njitter " << s.jitter << "\n";
+  k << "size " << s.width << "x" << s.height << "\nbounces " << s.maxBounces << "\nroulette " << s.rrStart
+    << "\nseed " << s.seed << "\njitter " << s.jitter << "\ntexture footprint " << s.textureFootprint << "\n";
   return k.str();
 }
 
@@ -69,52 +79,78 @@ ReferenceImages loadOrRenderReference(const std::filesystem::path& cacheDir, con
       why = "another reference has its hash";
     } else {
       try {
-        image::ImageRGBA32F* images[3] = {&out.full, &out.direct, &out.indirect};
-        for (int i = 0; i < 3; ++i) {
+        unsigned n = 0, even = 0, odd = 0;
+        const std::string counts = readText(out.dir / "samples.txt");
+        if (std::sscanf(counts.c_str(), "samples %u even %u odd %u", &n, &even, &odd) != 3 || n == 0 || even + odd != n)
+          throw Error((out.dir / "samples.txt").string() + ": missing or malformed");
+        image::ImageRGBA32F* images[5] = {&out.full, &out.direct, &out.indirect, &out.halves[0], &out.halves[1]};
+        for (int i = 0; i < 5; ++i) {
           *images[i] = image::readExr(out.dir / kImages[i]);
           if (images[i]->width != w || images[i]->height != h)
             throw Error((out.dir / kImages[i]).string() + ": size " + std::to_string(images[i]->width) + "x" +
                         std::to_string(images[i]->height) + ", expected " + std::to_string(w) + "x" +
                         std::to_string(h));
         }
-        out.spp = request.settings.spp;
+        out.spp = n;
+        out.halfSpp[0] = even;
+        out.halfSpp[1] = odd;
         out.cached = true;
-        if (log) *log = out.dir.string() + ": cached reference loaded";
-        return out;
+        if (n >= request.settings.spp) {
+          if (log) *log = out.dir.string() + ": cached reference loaded (" + std::to_string(n) + " spp)";
+          return out;
+        }
+        why = "cached with " + std::to_string(n) + " spp, continued";
       } catch (const std::exception& e) {
         why = std::string("unusable (") + e.what() + ")";
+        ReferenceImages fresh;
+        fresh.key = out.key;
+        fresh.dir = out.dir;
+        out = std::move(fresh);
       }
     }
   }
-  // Render, then write into a temporary folder renamed into place: a crash or Ctrl-C while
-  // writing never leaves a half-written reference that a later run would trust.
+  // Render the missing samples, then write into a temporary folder renamed into place: a crash
+  // or Ctrl-C while writing never leaves a half-written reference that a later run would trust.
   const pathtrace::PathTracer tracer(*request.scene);
-  const pathtrace::PathTraceResult r = tracer.render(request.camera, request.lights, request.settings, progress, cancel);
-  if (r.cancelled) throw bake::Cancelled();
-  out.full = r.full;
-  out.direct = r.direct;
-  out.indirect = r.indirect;
-  out.spp = r.samples;
-  out.seconds = r.seconds;
-  const std::filesystem::path tmp = out.dir.string() + ".tmp";
-  std::error_code ec;
-  std::filesystem::remove_all(tmp, ec);
-  std::filesystem::create_directories(tmp, ec);
-  if (ec) throw Error(tmp.string() + ": cannot create the reference cache folder (" + ec.message() + ")");
-  image::writeExr(tmp / kImages[0], out.full);
-  image::writeExr(tmp / kImages[1], out.direct);
-  image::writeExr(tmp / kImages[2], out.indirect);
-  {
-    std::ofstream f(tmp / "key.txt", std::ios::binary);
-    f << out.key;
-    if (!f) throw Error((tmp / "key.txt").string() + ": cannot write");
+  pathtrace::PathTraceSettings settings = request.settings;
+  settings.firstSample = out.spp;
+  settings.spp = request.settings.spp - out.spp;
+  const pathtrace::PathTraceResult r = tracer.render(request.camera, request.lights, settings, progress, cancel);
+  const uint32_t n = out.spp, m = r.samples;
+  if (m > 0) {
+    out.full = weighted(out.full, n, r.full, m);
+    out.direct = weighted(out.direct, n, r.direct, m);
+    out.indirect = weighted(out.indirect, n, r.indirect, m);
+    for (int k = 0; k < 2; ++k) {
+      out.halves[k] = weighted(out.halves[k], out.halfSpp[k], r.halves[k], r.halfSamples[k]);
+      out.halfSpp[k] += r.halfSamples[k];
+    }
+    out.spp = n + m;
+    out.renderedSpp = m;
+    out.seconds = r.seconds;
+    const std::filesystem::path tmp = out.dir.string() + ".tmp";
+    std::error_code ec;
+    std::filesystem::remove_all(tmp, ec);
+    std::filesystem::create_directories(tmp, ec);
+    if (ec) throw Error(tmp.string() + ": cannot create the reference cache folder (" + ec.message() + ")");
+    const image::ImageRGBA32F* images[5] = {&out.full, &out.direct, &out.indirect, &out.halves[0], &out.halves[1]};
+    for (int i = 0; i < 5; ++i) image::writeExr(tmp / kImages[i], *images[i]);
+    for (const auto& [file, text] :
+         {std::pair<const char*, std::string>{"key.txt", out.key},
+          {"samples.txt", "samples " + std::to_string(out.spp) + " even " + std::to_string(out.halfSpp[0]) + " odd " +
+                              std::to_string(out.halfSpp[1]) + "\n"}}) {
+      std::ofstream f(tmp / file, std::ios::binary);
+      f << text;
+      if (!f) throw Error((tmp / file).string() + ": cannot write");
+    }
+    std::filesystem::remove_all(out.dir, ec);
+    std::filesystem::rename(tmp, out.dir, ec);
+    if (ec) throw Error(out.dir.string() + ": cannot store the reference (" + ec.message() + ")");
   }
-  std::filesystem::remove_all(out.dir, ec);
-  std::filesystem::rename(tmp, out.dir, ec);
-  if (ec) throw Error(out.dir.string() + ": cannot store the reference (" + ec.message() + ")");
+  if (r.cancelled) throw bake::Cancelled();
   if (log) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "; rendered %u spp in %.1f s", r.samples, r.seconds);
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "; rendered %u spp in %.1f s (%u in all)", m, r.seconds, out.spp);
     *log = out.dir.string() + ": " + why + buf;  // `why` may hold long paths: not through the buffer
   }
   return out;

@@ -250,7 +250,9 @@ void writeHtml(const std::filesystem::path& dir, const json& doc) {
       const json& ref = doc["references"][scene];
       h << "<p>Reference: " << text(ref.value("spp", json())) << " spp path-traced, " << text(ref.value("width", json()))
         << "x" << text(ref.value("height", json())) << (ref.value("cached", false) ? " (from the cache)" : "")
-        << ".</p>";
+        << ". Its even- and odd-sample halves (" << text(ref.value("half_spp", json()))
+        << " spp each) agree to SSIM " << text(ref.value("self_ssim_half", json()))
+        << ": the reference's own noise, which lowers every SSIM below against it.</p>";
     }
     h << plot(recs, "ssim", scene + ": full image SSIM") << plot(recs, "ssim_indirect", scene + ": indirect-only SSIM");
     if (doc.contains("references") && doc["references"].contains(scene)) {

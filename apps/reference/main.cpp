@@ -92,6 +92,7 @@ int run(const reference::Options& o) {
   settings.spp = o.spp;
   settings.maxBounces = o.bounces;
   settings.seed = o.seed;
+  settings.firstSample = o.firstSample;
   settings.jobs = o.jobs;
   settings.jitter = o.jitter;
 
@@ -139,6 +140,7 @@ int run(const reference::Options& o) {
   j["maxBounces"] = settings.maxBounces;
   j["rrStart"] = settings.rrStart;
   j["seed"] = settings.seed;
+  j["first_sample"] = settings.firstSample;
   j["jitter"] = settings.jitter;
   j["camera"] = {{"position", {pose.position.x, pose.position.y, pose.position.z}},
                  {"orientation", {pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z}},

@@ -19,6 +19,8 @@ usage: reference [options]
   --bounces N          bounces after the first hit, 0..1024 (default 32; 0: direct light only;
                        Russian roulette ends most paths long before)
   --seed N             random seed (default 1); the images depend on it, not on --jobs
+  --first-sample N     index of the first sample (default 0): --first-sample 256 --spp 768
+                       continues a 256-spp render to 1024 (average the two weighted by spp)
   --jobs N             threads (default: all cores)
   --jitter             jitter camera rays over each pixel (antialiased); default: through
                        pixel centres like the engine's rasteriser
@@ -60,6 +62,7 @@ Options parseOptions(const std::vector<std::string>& args) {
     } else if (a == "--spp") o.spp = number<uint32_t>(a, value(), 1, 1000000);
     else if (a == "--bounces") o.bounces = number<uint32_t>(a, value(), 0, 1024);
     else if (a == "--seed") o.seed = number<uint64_t>(a, value(), 0, ~0ull);
+    else if (a == "--first-sample") o.firstSample = number<uint32_t>(a, value(), 0, 1u << 30);
     else if (a == "--jobs") o.jobs = number<uint32_t>(a, value(), 1, 1024);
     else if (a == "--jitter") o.jitter = true;
     else if (a == "--camera-path") o.cameraPath = value();

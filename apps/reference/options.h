@@ -14,6 +14,7 @@ struct Options {
   uint32_t spp = 256;
   uint32_t bounces = 32;                  // after the first hit; 0: direct light only
   uint64_t seed = 1;
+  uint32_t firstSample = 0;
   uint32_t jobs = 0;                      // 0: all cores
   bool jitter = false;                    // jitter camera rays over the pixel (antialiasing)
   std::filesystem::path cameraPath;

@@ -656,6 +656,7 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
   const uint32_t tilesX = (W + kTile - 1) / kTile, tilesY = (H + kTile - 1) / kTile;
   const size_t tiles = size_t(tilesX) * tilesY;
   std::vector<double> sum(pixels * 6, 0.0);  // direct rgb, indirect rgb
+  std::vector<double> halfSum[2] = {std::vector<double>(pixels * 3, 0.0), std::vector<double>(pixels * 3, 0.0)};
   std::vector<float> pass(pixels * 6);       // the pass in flight: committed when it completes
   std::vector<uint32_t> shadowSum(pixels * 2, 0), shadowPass(pixels * 2);  // first-hit shadow rays, visible
   const float f = 1.0f / std::tan(0.5f * camera.yfov), aspect = float(W) / float(H);
@@ -687,7 +688,7 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
           for (uint32_t y = y0; y < y1; ++y)
             for (uint32_t x = x0; x < x1; ++x) {
               Tracer::Path p;
-              p.rng = Rng(s.seed, size_t(y) * W + x, sample);
+              p.rng = Rng(s.seed, size_t(y) * W + x, uint64_t(s.firstSample) + sample);
               float jx = 0.5f, jy = 0.5f;
               if (s.jitter) {
                 jx = p.rng.next();
@@ -734,6 +735,11 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
     });
     if (aborted) break;  // a partial pass is dropped: every pixel keeps the same sample count
     for (size_t i = 0; i < pixels * 6; ++i) sum[i] += pass[i];
+    const uint32_t parity = (s.firstSample + sample) & 1u;
+    std::vector<double>& hs = halfSum[parity];
+    for (size_t i = 0; i < pixels; ++i)
+      for (int k = 0; k < 3; ++k) hs[i * 3 + k] += double(pass[i * 6 + k] + pass[i * 6 + 3 + k]);
+    ++result.halfSamples[parity];
     for (size_t i = 0; i < pixels * 2; ++i) shadowSum[i] += shadowPass[i];
     ++result.samples;
     result.paths += pixels;
@@ -755,6 +761,14 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
   result.direct = image::ImageRGBA32F(W, H);
   result.indirect = image::ImageRGBA32F(W, H);
   result.visibility = image::ImageRGBA32F(W, H);
+  for (int half = 0; half < 2; ++half) {
+    result.halves[half] = image::ImageRGBA32F(W, H);
+    const double hinv = result.halfSamples[half] ? 1.0 / double(result.halfSamples[half]) : 0.0;
+    for (size_t i = 0; i < pixels; ++i) {
+      for (int k = 0; k < 3; ++k) result.halves[half].pixels[i * 4 + k] = float(halfSum[half][i * 3 + k] * hinv);
+      result.halves[half].pixels[i * 4 + 3] = 1.0f;
+    }
+  }
   const double inv = result.samples ? 1.0 / double(result.samples) : 0.0;
   for (size_t i = 0; i < pixels; ++i) {
     for (int k = 0; k < 3; ++k) {
@@ -768,6 +782,119 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
     const float v = cast ? float(double(visible) / double(cast)) : 1.0f;
     for (int k = 0; k < 3; ++k) result.visibility.pixels[i * 4 + k] = v;
     result.visibility.pixels[i * 4 + 3] = cast ? 1.0f : 0.0f;
+  }
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+PathTracer::IrradianceResult PathTracer::irradiance(const std::vector<IrradianceQuery>& queries,
+                                                  const std::vector<scene::Light>& lightList, uint32_t samples,
+                                                  const PathTraceSettings& s, const ProgressFn& progress,
+                                                  const std::atomic<bool>* cancel) const {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  if (samples == 0) throw Error("path tracer: irradiance needs at least 1 sample per point");
+  for (size_t i = 0; i < queries.size(); ++i)
+    if (!finite(queries[i].position) || !finite(queries[i].normal) || !(glm::length(queries[i].normal) > 0))
+      throw Error("path tracer: irradiance query " + std::to_string(i) + " has a non-finite position or normal");
+  const std::vector<LightInfo> lights = prepareLights(lightList);
+  const Tracer tracer{*impl_, impl_->rtc, lights, s, offset_};
+  IrradianceResult result;
+  result.direct.assign(queries.size(), glm::vec3(0));
+  result.indirect.assign(queries.size(), glm::vec3(0));
+
+  constexpr size_t kChunk = 32;  // queries per task
+  const size_t chunks = (queries.size() + kChunk - 1) / kChunk;
+  const size_t rounds = std::min<size_t>(chunks, 50);  // progress reports
+  tbb::task_arena arena(s.jobs == 0 ? tbb::task_arena::automatic : int(s.jobs));
+  auto cancelled = [&] { return cancel && cancel->load(std::memory_order_relaxed); };
+  uint64_t paths = 0;
+  for (size_t round = 0; round < rounds && !result.cancelled; ++round) {
+    const size_t c0 = chunks * round / rounds, c1 = chunks * (round + 1) / rounds;
+    std::atomic<bool> aborted{false};
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(c0, c1, 1), [&](const tbb::blocked_range<size_t>& range) {
+#ifdef BOUNCE_HAVE_MXCSR
+        const unsigned csr = _mm_getcsr();
+        _mm_setcsr(csr | 0x8040);
+#endif
+        Counters c;
+        thread_local Tracer::Scratch sc;
+        for (size_t chunk = range.begin(); chunk != range.end(); ++chunk) {
+          if (cancelled()) {
+            aborted = true;
+            break;
+          }
+          const size_t q0 = chunk * kChunk, q1 = std::min(q0 + kChunk, queries.size());
+          sc.paths.clear();
+          sc.shadows.clear();
+          sc.refs.clear();
+          for (size_t q = q0; q < q1; ++q) {
+            const glm::vec3 n = glm::normalize(queries[q].normal);
+            PathTracer::Impl::Hit h{};
+            h.p = queries[q].position;
+            h.ng = h.ns = n;
+            h.albedo = glm::vec3(kPi);  // lightSamples' radiance times pi: irradiance
+            for (uint32_t k = 0; k < samples; ++k) {
+              Tracer::Path p{};
+              p.rng = Rng(s.seed ^ 0x5bd1e995ull, q, k);
+              p.beta = glm::vec3(1);
+              p.bounce = 0;
+              const uint32_t index = uint32_t(sc.paths.size());
+              sc.paths.push_back(p);
+              tracer.lightSamples(h, index, sc.paths.back(), sc);
+              Tracer::Path& path = sc.paths.back();
+              const float u1 = path.rng.next(), u2 = path.rng.next();
+              const float r = std::sqrt(u1), phi = 2 * kPi * u2;
+              glm::vec3 t, b;
+              basis(n, t, b);
+              path.d = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0f, 1 - u1)) * n;
+              path.o = h.p + n * offset_;
+              path.tnear = 0;
+              path.beta = glm::vec3(kPi);  // cosine-weighted: irradiance = pi * mean radiance
+              path.bounce = 1;             // what the first hit sends back is indirect light
+            }
+          }
+          if (!sc.shadows.empty()) {
+            TraceContext sctx;
+            rtcInitIntersectContext(&sctx.rtc);
+            sctx.kind = RayKind::Shadow;
+            rtcOccluded1M(impl_->rtc, &sctx.rtc, sc.shadows.data(), unsigned(sc.shadows.size()), sizeof(RTCRay));
+            for (size_t k = 0; k < sc.shadows.size(); ++k)
+              if (sc.shadows[k].tfar >= 0) sc.paths[sc.refs[k].path].direct += sc.refs[k].radiance;
+          }
+          tracer.trace(sc, c);
+          for (size_t q = q0; q < q1; ++q) {
+            glm::dvec3 d(0), ind(0);
+            for (uint32_t k = 0; k < samples; ++k) {
+              const Tracer::Path& p = sc.paths[(q - q0) * samples + k];
+              if (!finite(p.direct) || !finite(p.indirect)) continue;
+              d += glm::dvec3(p.direct);
+              ind += glm::dvec3(p.indirect);
+            }
+            result.direct[q] = glm::vec3(d / double(samples));
+            result.indirect[q] = glm::vec3(ind / double(samples));
+          }
+        }
+#ifdef BOUNCE_HAVE_MXCSR
+        _mm_setcsr(csr);
+#endif
+      });
+    });
+    if (aborted) result.cancelled = true;
+    paths += uint64_t(std::min(queries.size(), c1 * kChunk) - c0 * kChunk) * samples;
+    if (progress && !result.cancelled) {
+      PathTraceProgress p;
+      p.samplesDone = uint32_t(round + 1);
+      p.samplesTotal = uint32_t(rounds);
+      p.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      p.paths = paths;
+      progress(p);
+    }
+  }
+  if (result.cancelled) {
+    std::fill(result.direct.begin(), result.direct.end(), glm::vec3(0));
+    std::fill(result.indirect.begin(), result.indirect.end(), glm::vec3(0));
   }
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

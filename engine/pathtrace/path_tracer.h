@@ -77,6 +77,10 @@ struct PathTraceSettings {
   uint32_t maxBounces = 32;   // bounces after the first hit; 0: direct light only
   uint32_t rrStart = 3;       // Russian roulette from this bounce on
   uint64_t seed = 1;
+  // Sample indices run firstSample .. firstSample + spp - 1: a render of samples 256..1023
+  // continues one of 0..255 (the two images, weighted by their spp, are one 1024-spp render
+  // up to float rounding).
+  uint32_t firstSample = 0;
   uint32_t jobs = 0;          // threads; 0: all cores
   bool jitter = false;        // false: rays through pixel centres (the rasteriser's samples)
   // Camera-ray hits filter textures as the GPU does: trilinear between the mip levels of the
@@ -102,6 +106,11 @@ struct PathTraceResult {
   // (background, surfaces facing away from every light) RGB 1 and alpha 0. Where shadows are:
   // tests use it to tell shadow boundaries from the rest of the image.
   image::ImageRGBA32F visibility;
+  // The full image of the even-numbered and of the odd-numbered samples (absolute index
+  // firstSample + pass), each the mean of its own samples (black where it has none): two
+  // independent renders of half the samples, whose agreement measures the reference's noise.
+  image::ImageRGBA32F halves[2];
+  uint32_t halfSamples[2] = {0, 0};
   uint32_t samples = 0;   // samples per pixel in the images (completed passes)
   bool cancelled = false;  // stopped by the cancel flag before settings.spp
   double seconds = 0;
@@ -127,6 +136,29 @@ class PathTracer {
   PathTraceResult render(const camera::CameraPose& camera, const std::vector<scene::Light>& lights,
                          const PathTraceSettings& settings, const ProgressFn& progress = {},
                          const std::atomic<bool>* cancel = nullptr) const;
+
+  // Irradiance at points on surfaces (the ground truth of what the GI passes compute per
+  // patch): for each query, `samples` cosine-weighted directions around its normal; direct is
+  // the irradiance from the lights by next-event estimation with exact shadows (no emitter
+  // reached by a ray counts), indirect is everything else reaching the point: pi times the
+  // mean radiance of the paths the directions start (their next-event estimation, further
+  // bounces, emissive triangles that are not area lights), as render()'s indirect image sees
+  // it after a first hit. A direction or light below the query's plane adds nothing. Points
+  // are offset along the normal by rayOffset(). Deterministic for (seed, query index, sample);
+  // multi-threaded. Throws bounce::Error for samples 0 or a non-finite query. `cancel`: as
+  // render() (the result then has cancelled set and zero irradiance).
+  struct IrradianceQuery {
+    glm::vec3 position{0};
+    glm::vec3 normal{0, 1, 0};  // unit
+  };
+  struct IrradianceResult {
+    std::vector<glm::vec3> direct, indirect;  // one per query
+    bool cancelled = false;
+    double seconds = 0;
+  };
+  IrradianceResult irradiance(const std::vector<IrradianceQuery>& queries, const std::vector<scene::Light>& lights,
+                              uint32_t samples, const PathTraceSettings& settings, const ProgressFn& progress = {},
+                              const std::atomic<bool>* cancel = nullptr) const;
 
   // The near plane camera rays start at (the engine's passes::nearPlane rule).
   float nearPlane() const { return nearPlane_; }

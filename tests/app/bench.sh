@@ -71,6 +71,17 @@ grep -q "cached reference loaded" "$out/log2.txt"
 for f in "$out"/cache/*/full.exr; do echo garbage > "$f"; done
 "$bench" "${tiny[@]}" --methods multibounce --bounces 1 --json "$out/again.json" | tee "$out/log3.txt"
 grep -q "unusable (.*full.exr" "$out/log3.txt"
+# More samples continue the cached render (samples 8..11); fewer use the cached ones.
+"$bench" "${tiny[@]}" --reference-spp 12 --methods multibounce --bounces 1 --json "$out/more.json" | tee "$out/log4.txt"
+grep -q "cached with 8 spp, continued; rendered 4 spp .*(12 in all)" "$out/log4.txt"
+"$bench" "${tiny[@]}" --methods multibounce --bounces 1 --json "$out/again.json" | tee "$out/log5.txt"
+grep -q "cached reference loaded (12 spp)" "$out/log5.txt"
+python3 - "$out/more.json" <<'PY'
+import json, sys
+ref = json.load(open(sys.argv[1]))["references"]["cornell-box"]
+assert ref["spp"] == 12 and ref["rendered_spp"] == 4 and ref["half_spp"] == 6, ref
+assert 0.0 < ref["self_ssim_half"] < 0.99, ref   # two 6-spp halves: noisy, never identical
+PY
 if "$bench" --scene cornell-box --methods frobnicate --json "$out/x.json" 2> "$out/err.txt"; then
   echo "an unknown method was accepted"; exit 1
 fi

@@ -472,6 +472,76 @@ TEST(PathTraceImages, DeterministicForASeedWhateverTheThreadCount) {
   EXPECT_GT(one.rays, one.paths);
 }
 
+TEST(PathTraceImages, ContinuedRenderAndHalvesAreTheSameSamples) {
+  const scene::Scene cornell = scene::loadScene(scene::builtinCornellBoxPath());
+  const PathTracer pt(cornell);
+  camera::CameraPose cam;
+  const scene::Camera& c = cornell.cameras.at(0);
+  cam.position = c.position;
+  cam.orientation = *camera::lookAlong(c.forward, c.up);
+  cam.yfov = c.yfov;
+  PathTraceSettings s = settings(24, 24, 6, 32, 9);
+  const auto whole = pt.render(cam, cornell.lights, s);
+  s.spp = 2;
+  const auto first = pt.render(cam, cornell.lights, s);
+  s.firstSample = 2;
+  s.spp = 4;
+  const auto rest = pt.render(cam, cornell.lights, s);
+  EXPECT_EQ(whole.halfSamples[0], 3u);
+  EXPECT_EQ(whole.halfSamples[1], 3u);
+  EXPECT_EQ(rest.halfSamples[0], 2u);
+  double worst = 0, worstHalf = 0, differ = 0;
+  for (size_t i = 0; i < whole.full.pixels.size(); ++i) {
+    if (i % 4 == 3) continue;
+    const double combined = (2.0 * first.full.pixels[i] + 4.0 * rest.full.pixels[i]) / 6.0;
+    worst = std::max(worst, std::abs(combined - whole.full.pixels[i]) / std::max(1e-3, double(whole.full.pixels[i])));
+    const double halves = 0.5 * (whole.halves[0].pixels[i] + whole.halves[1].pixels[i]);
+    worstHalf = std::max(worstHalf, std::abs(halves - whole.full.pixels[i]) / std::max(1e-3, double(whole.full.pixels[i])));
+    differ += std::abs(whole.halves[0].pixels[i] - whole.halves[1].pixels[i]);
+  }
+  EXPECT_LT(worst, 1e-5) << "samples 0-1 and 2-5 weighted are the 6-sample render";
+  EXPECT_LT(worstHalf, 1e-5) << "the even and odd halves average to the full image";
+  EXPECT_GT(differ, 1.0) << "the halves are independent samples";
+}
+
+// The irradiance queries against the closed furnace box and against Lambert's formula for an
+// area light's direct irradiance.
+TEST(PathTraceIrradiance, FurnaceAndAreaLightClosedForms) {
+  const float rho = 0.5f, le = 1.0f;
+  const scene::Scene box = furnaceBox(rho, le);
+  const PathTracer pt(box);
+  std::vector<PathTracer::IrradianceQuery> q = {{{0, -0.999f, 0}, {0, 1, 0}}, {{0.3f, 0.2f, 0.999f}, {0, 0, -1}}};
+  PathTraceSettings s = settings(1, 1, 1, 100000);
+  const auto r = pt.irradiance(q, {}, 20000, s);
+  // The walls' radiance is Le / (1 - rho) (their emission counts: an emissive triangle that is
+  // not a light reaches the point as indirect light), so E = pi Le / (1 - rho).
+  const double expected = kPi * le / (1 - rho);
+  for (size_t i = 0; i < q.size(); ++i) {
+    EXPECT_NEAR(r.indirect[i].x, expected, 0.03 * expected) << i;
+    EXPECT_EQ(r.direct[i].x, 0.0f);
+  }
+  EXPECT_THROW(pt.irradiance(q, {}, 0, s), Error);
+
+  // A unit quad light 1 above a floor point, facing down: E = Lambert's polygon formula.
+  Builder b;
+  const uint32_t m = b.material(glm::vec3(0.0f), glm::vec3(0));
+  b.quad({0, 0, 0}, {4, 0, 0}, {0, 0, -4}, m);  // the floor (front +y)
+  scene::Scene s2 = b.s;
+  scene::Light light;
+  light.type = scene::LightType::Area;
+  light.position = {0, 1, 0};
+  light.direction = {0, -1, 0};
+  light.extentU = {0.5f, 0, 0};
+  light.extentV = {0, 0, 0.5f};
+  light.color = glm::vec3(1);
+  light.intensity = 1;
+  const PathTracer pt2(s2);
+  const auto d = pt2.irradiance({{{0, 0, 0}, {0, 1, 0}}}, {light}, 4096, s);
+  const double lambert = test::quadIrradiance(glm::dvec3(0), glm::dvec3(0, 1, 0), light);
+  EXPECT_NEAR(d.direct[0].x, lambert, 0.02 * lambert);
+  EXPECT_EQ(d.indirect[0].x, 0.0f) << "a black floor and nothing else: no indirect light";
+}
+
 TEST(PathTraceImages, CancelKeepsTheCompletedPasses) {
   const scene::Scene box = furnaceBox(0.7f, 1.0f);
   const PathTracer pt(box);
