@@ -14,6 +14,9 @@
 #include "gi_spread_wide_comp.spv.h"
 #include "gi_temporal_comp.spv.h"
 #include "gi_temporal_prep_comp.spv.h"
+#include "gi_radiosity_comp.spv.h"
+#include "gi_vertex_gather_comp.spv.h"
+#include "gi_vertex_gather_wide_comp.spv.h"
 
 namespace bounce::passes {
 namespace {
@@ -244,6 +247,49 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
       sizeof(gpu::GiPush), "gi spread");
   shadowSampler_ = vk::createSampler(ctx, VK_FILTER_LINEAR, VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE, true);
+
+  // The vertex gather (when the bake has one) replaces the spread: rows of one word per entry.
+  const bake::SparseMatrix& G = bake.vertexGather;
+  if (G.rows != 0) {
+    const uint32_t rays = bake.params.vertexGather.rays;
+    if (G.rows != vertices_ || G.cols != n_ || G.rowStart.size() != size_t(vertices_) + 1 ||
+        G.column.size() != G.value.size() || G.rowStart.back() != G.value.size())
+      throw Error("radiosity: the bake's vertex gather does not match its render vertices and patches");
+    if (rays < bake::kMinVertexGatherRays || rays > bake::kMaxVertexGatherRays || n_ > (1u << 24))
+      throw Error("radiosity: a vertex gather of " + std::to_string(rays) + " rays for " + std::to_string(n_) +
+                  " patches does not fit its 24-bit patch and 8-bit count entries");
+    if (G.value.size() * 4 > maxRange_)
+      throw Error("radiosity: the vertex gather's " + std::to_string(G.value.size()) +
+                  " entries exceed the device's storage binding size (" + std::to_string(maxRange_) + " bytes)");
+    std::vector<uint32_t> starts(G.rowStart.begin(), G.rowStart.end());
+    std::vector<uint32_t> entries(std::max<size_t>(G.value.size(), 1), 0);
+    for (size_t k = 0; k < G.value.size(); ++k) {
+      const uint32_t count = uint32_t(std::lround(double(G.value[k]) * rays));
+      entries[k] = G.column[k] | (std::min(count, 255u) << 24);
+    }
+    vertexGatherStart_ = storage(ctx, starts, "gi vertex gather rows");
+    vertexGatherEntries_ = storage(ctx, entries, "gi vertex gather entries");
+    vertexGatherScale_ = 1.0f / float(rays);
+    uniformB_ = padded_ <= kGatherUniformX && ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
+    const VkDeviceSize bytes = uniformB_ ? kGatherUniformX * 16 : VkDeviceSize(padded_) * 16;
+    radiosity_ = vk::Buffer(ctx, bytes, kStorage | (uniformB_ ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : 0),
+                            vk::MemoryUse::DeviceLocal, "gi patch radiosity");
+    std::vector<uint8_t> zeros(bytes, 0);
+    radiosity_.upload(zeros.data(), bytes);
+    radiosityPipe_ = vk::createComputePipeline(
+        ctx, spv_gi_radiosity_comp,
+        computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+        sizeof(gpu::GiPush), "gi radiosity");
+    vertexGather_ = vk::createComputePipeline(
+        ctx,
+        uniformB_ ? std::span<const uint32_t>(spv_gi_vertex_gather_comp)
+                  : std::span<const uint32_t>(spv_gi_vertex_gather_wide_comp),
+        computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                         uniformB_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+        sizeof(gpu::GiPush), "gi vertex gather");
+  }
 }
 
 RadiosityPasses::~RadiosityPasses() { vkDestroySampler(ctx_.device(), shadowSampler_, nullptr); }
@@ -268,7 +314,7 @@ VkDeviceSize RadiosityPasses::bytes() const {
   VkDeviceSize total = 0;
   for (const vk::Buffer* b : {&uniforms_, &patches_, &samples_, &weights_, &primary_, &irradiance_, &ping_[0],
                               &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &scaled_, &dense_[0], &dense_[1],
-                              &dense_[2]})
+                              &dense_[2], &vertexGatherStart_, &vertexGatherEntries_, &radiosity_})
     if (*b) total += b->size;
   if (temporal_) total += temporal_->bytes();
   return total;
@@ -344,6 +390,8 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
     addGather(graph, compressed_ ? x : b0, h);
   else
     addBounces(graph, patches, b0, h);
+
+  if (radiosity_) return addVertexGather(graph, b0, h, patches, vertexIndirect);
 
   const fg::BufferHandle weights = import("gi vertex weights", weights_);
   struct Spread {
@@ -424,6 +472,63 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle x, fg::Buffer
         }
       });
   h = gather.h;
+}
+
+fg::BufferHandle RadiosityPasses::addVertexGather(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h,
+                                                 fg::BufferHandle patches, fg::BufferHandle vertexIndirect) {
+  auto import = [&](const char* name, const vk::Buffer& b) { return graph.importBuffer(name, b.buffer, {b.size}); };
+  struct Radiosity {
+    fg::BufferHandle b0, h, patches, out;
+  };
+  const auto& rad = graph.addPass<Radiosity>(
+      "gi radiosity",
+      [&](fg::PassBuilder& b, Radiosity& d) {
+        d.b0 = b.read(b0, fg::Access::StorageReadCompute);
+        d.h = b.read(h, fg::Access::StorageReadCompute);
+        d.patches = b.read(patches, fg::Access::StorageReadCompute);
+        d.out = b.write(import("gi patch radiosity", radiosity_), fg::Access::StorageWriteCompute);
+      },
+      [this](const Radiosity& d, fg::PassContext& pc) {
+        vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, radiosityPipe_.pipeline);
+        vk::DescriptorWrites()
+            .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
+            .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+            .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.patches))
+            .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
+            .push(ctx_, pc.cmd, radiosityPipe_);
+        gpu::GiPush push{};
+        push.counts = glm::uvec4(n_, padded_, 0, 0);
+        pushConstants(pc.cmd, radiosityPipe_, push);
+        vkCmdDispatch(pc.cmd, groups(padded_), 1, 1);
+      });
+  const fg::BufferHandle starts = import("gi vertex gather rows", vertexGatherStart_);
+  const fg::BufferHandle entries = import("gi vertex gather entries", vertexGatherEntries_);
+  struct Gather {
+    fg::BufferHandle starts, entries, b, out;
+  };
+  const auto& gather = graph.addPass<Gather>(
+      "gi vertex gather",
+      [&](fg::PassBuilder& b, Gather& d) {
+        d.starts = b.read(starts, fg::Access::StorageReadCompute);
+        d.entries = b.read(entries, fg::Access::StorageReadCompute);
+        d.b = b.read(rad.out, uniformB_ ? fg::Access::UniformBuffer : fg::Access::StorageReadCompute);
+        d.out = b.write(vertexIndirect, fg::Access::StorageWriteCompute);
+      },
+      [this](const Gather& d, fg::PassContext& pc) {
+        vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, vertexGather_.pipeline);
+        vk::DescriptorWrites()
+            .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.starts))
+            .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.entries))
+            .buffer(2, uniformB_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b))
+            .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
+            .push(ctx_, pc.cmd, vertexGather_);
+        gpu::GiPush push{};
+        push.counts = glm::uvec4(vertices_, 0, 0, 0);
+        push.scale = glm::vec4(vertexGatherScale_, 0, 0, 0);
+        pushConstants(pc.cmd, vertexGather_, push);
+        vkCmdDispatch(pc.cmd, groups(vertices_), 1, 1);
+      });
+  return gather.out;
 }
 
 void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle& b0,

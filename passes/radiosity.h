@@ -9,6 +9,8 @@
 //     or gi temporal prep + gi temporal - temporal radiosity (issue 5, TemporalGather below):
 //                Q alias-table samples per patch per frame, carried across frames
 //   gi spread  - H to the render vertices (up to 4 patches each), the buffer forward reads
+//     or gi radiosity + gi vertex gather - where the bake has a vertex gather: B = B0 + rho H
+//                per patch, then each vertex's own sparse row over B (form_factors.h)
 // The renderer adds them only when the lights changed (or when asked), so a static scene
 // runs no GI dispatch after its first frame. Every resource is created from a bake::Bake at
 // construction; bytes() is what they hold on the GPU.
@@ -113,6 +115,8 @@ class RadiosityPasses {
   // x: B0 (dense) or B0 * column colours (compressed, written by gi inject).
   void addGather(fg::Graph& graph, fg::BufferHandle x, fg::BufferHandle& h);
   void addBounces(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle& b0, fg::BufferHandle& h);
+  fg::BufferHandle addVertexGather(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h, fg::BufferHandle patches,
+                                   fg::BufferHandle vertexIndirect);
 
   const vk::Context& ctx_;
   RadiosityOptions options_;
@@ -131,6 +135,12 @@ class RadiosityPasses {
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;
   std::unique_ptr<TemporalGather> temporal_;
+  // Vertex gather (bake.vertexGather): rows (uint per vertex + 1), entries (patch | count << 24),
+  // B = B0 + rho H (uniform buffer where it fits).
+  vk::Buffer vertexGatherStart_, vertexGatherEntries_, radiosity_;
+  vk::Pipeline radiosityPipe_, vertexGather_;
+  float vertexGatherScale_ = 0;
+  bool uniformB_ = false;
 };
 
 }  // namespace bounce::passes

@@ -19,6 +19,8 @@ usage: bake [options]
   --patch-size S       patch size in scene units instead of a count
   --rays R             form-factor rays per patch, 16..1048576 (default 1024)
   --samples S          light-injection points per patch, 1..64 (default 8)
+  --vertex-gather R    rays per render vertex of the vertex gather, 16..255, or 0 (default:
+                       none; the vertices blend the patches' irradiance)
   --bounces K|inf      bounces in the matrix, 1..16 or inf (default inf)
   --compression C      block16 (default), block8 or none (dense fp32)
   --seed N             random seed of the form-factor rays (default 1)
@@ -40,6 +42,8 @@ bake::BakeParams Options::params() const {
   p.formFactors.raysPerPatch = rays;
   p.formFactors.seed = seed;
   p.formFactors.jobs = jobs;
+  p.vertexGather.rays = vertexGather;
+  p.vertexGather.seed = seed;
   p.bounces = bounces;
   p.compression = compression;
   return p;
@@ -66,6 +70,7 @@ Options parseOptions(const std::vector<std::string>& args) {
         throw Error("--patch-size " + v + ": expected a size > 0 in scene units");
       o.patchSize = s;
     } else if (a == "--rays") o.rays = number<uint32_t>(a, value(), 16, 1u << 20);
+    else if (a == "--vertex-gather") o.vertexGather = cli::vertexGatherRays(a, value());
     else if (a == "--samples") o.samples = number<uint32_t>(a, value(), 1, 64);
     else if (a == "--bounces") {
       const std::string& v = value();

@@ -15,6 +15,7 @@ struct Options {
   std::optional<uint32_t> patches;
   std::optional<float> patchSize;
   uint32_t rays = bake::FormFactorOptions{}.raysPerPatch;
+  uint32_t vertexGather = 0;  // rays per vertex; 0: none
   uint32_t samples = bake::PatchOptions{}.samplesPerPatch;
   int bounces = bake::kInfiniteBounces;
   bake::Compression compression = bake::Compression::Block16;

@@ -516,6 +516,37 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());
           std::printf("\n");
           out["records"].push_back(rec);
+          // The same matrix with the vertex gather (block16, the largest K only).
+          if (K != temporalK || c != bake::Compression::Block16) continue;
+          for (uint32_t vg : o.vertexGather) {
+            if (vg == 0) continue;
+            if (g_interrupted) throw bake::Cancelled();
+            b.params.vertexGather.rays = vg;
+            b.params.vertexGather.seed = b.params.formFactors.seed;
+            b.params.vertexGather.jobs = o.jobs;
+            t0 = seconds();
+            b.vertexGather = bake::computeVertexGather(render, b.patches, b.params.vertexGather, progress);
+            const double vgSeconds = seconds() - t0;
+            bar.finish();
+            passes::Renderer rv(ctx, render, {}, &b);
+            const Timing tv = measure(rv, s.frame, s.extent, o.frames);
+            json vrec = rec;
+            for (const char* k : {"ssim", "ssim_indirect", "images", "pareto"}) vrec.erase(k);
+            vrec["params"]["vertex_gather_rays"] = vg;
+            vrec.update(timingJson(tv));
+            vrec["gi_bytes"] = rv.radiosity()->bytes();
+            vrec["bake_s"]["vertex gather"] = vgSeconds;
+            vrec["vertex_gather_entries"] = b.vertexGather.value.size();
+            addAccuracy(s, rv, direct, vrec);
+            std::printf("  multibounce K=%-3s %-7s vertex gather %u rays: gi %7.3f ms  frame %7.3f ms",
+                        bake::bouncesName(K).c_str(), bake::compressionName(c).c_str(), vg, tv.giMs, tv.frameMs);
+            if (vrec.contains("ssim"))
+              std::printf("  SSIM %.4f  indirect %.4f", vrec["ssim"].get<double>(), vrec["ssim_indirect"].get<double>());
+            std::printf("\n");
+            out["records"].push_back(vrec);
+            b.vertexGather = {};
+            b.params.vertexGather = {};
+          }
         }
         if (K > 0 && wants(o, "iterative")) {
           passes::RendererSettings settings;

@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "apps/common/cli.h"
-#include "engine/bake/transport.h"
+#include "engine//bake/transport.h"
 #include "engine/error.h"
 
 namespace bounce::bench {
@@ -37,7 +37,7 @@ const char* usage() {
 
 usage: bench [--scene cornell-box|sponza|PATH[,...]] [--methods multibounce,iterative,temporal]
              [--patches N,...] [--rays N,...] [--bounces K,...|inf] [--compression LIST]
-             [--samples Q,...] [--blend w,...]
+             [--samples Q,...] [--blend w,...] [--vertex-gather R,...]
              [--frames N] [--size WxH] [--jobs N] [--quick]
              [--reference-spp N] [--reference-cache DIR] [--no-reference]
              --json FILE [--csv FILE] [--report DIR]
@@ -57,6 +57,9 @@ and settings.
   --compression    block16, block8, none (default block16,none)
   --samples        temporal: alias-table samples Q per patch per frame (default 8,16,32,64,128)
   --blend          temporal: history weight w (default 0.9)
+  --vertex-gather  rays per render vertex of the vertex gather, 0 = none (default 0): each
+                   value above 0 adds a multi-bounce record (block16, the largest K) whose
+                   vertices gather the patches' radiosity instead of blending their H
                    The temporal method samples the block16 matrix of the largest K (inf if
                    given); it also records the lag after a light jump, the flicker under
                    static light and the error along a smoothly moving light.
@@ -112,6 +115,9 @@ Options parseOptions(const std::vector<std::string>& args) {
     } else if (a == "--samples") {
       o.samples.clear();
       for (const std::string& q : split(value())) o.samples.push_back(cli::number<uint32_t>(a, q, 1, 256));
+    } else if (a == "--vertex-gather") {
+      o.vertexGather.clear();
+      for (const std::string& r : split(value())) o.vertexGather.push_back(cli::vertexGatherRays(a, r));
     } else if (a == "--blend") {
       o.blends.clear();
       for (const std::string& w : split(value())) o.blends.push_back(cli::number<float>(a, w, 0.0f, 0.999f));

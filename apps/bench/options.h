@@ -18,6 +18,7 @@ struct Options {
   std::vector<bake::Compression> compressions = {bake::Compression::Block16, bake::Compression::None};
   std::vector<uint32_t> samples;  // temporal Q; empty: 8 16 32 64 128 (quick: 8 32)
   std::vector<float> blends = {0.9f};  // temporal w
+  std::vector<uint32_t> vertexGather = {0};  // rays per vertex; 0: the patch blend
   uint32_t frames = 9;            // timed frames per configuration (median)
   uint32_t width = 0, height = 0;  // 0: per scene (Cornell 512x512, others 1280x720)
   bool quick = false;

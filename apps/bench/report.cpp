@@ -17,7 +17,7 @@ using json = nlohmann::json;
 
 const std::vector<std::string> kColumns = {
     "scene", "method", "patches", "target_patches", "rays_per_patch", "bounces", "compression", "Q", "w",
-    "width", "height", "frames", "gi_ms", "frame_ms", "gi_bytes", "bake_s_total", "ssim", "ssim_linear", "psnr",
+    "vertex_gather_rays", "width", "height", "frames", "gi_ms", "frame_ms", "gi_bytes", "bake_s_total", "ssim", "ssim_linear", "psnr",
     "rel_mse", "ssim_indirect", "ssim_indirect_linear", "psnr_indirect", "rel_mse_indirect", "ssim_direct",
     "indirect_energy_ratio", "rel_error_mean", "rel_error_max", "lag_frames", "flicker", "pareto"};
 
@@ -197,6 +197,7 @@ std::string recordLabel(const json& r) {
   if (p.contains("Q")) s += " Q=" + text(p["Q"]);
   if (p.contains("w")) s += " w=" + text(p["w"]);
   if (p.contains("compression")) s += " " + text(p["compression"]);
+  if (p.contains("vertex_gather_rays")) s += " vertex-gather " + text(p["vertex_gather_rays"]);
   if (p.contains("patches")) s += " " + text(p["patches"]) + "p";
   if (p.contains("rays_per_patch")) s += " " + text(p["rays_per_patch"]) + "r";
   return s;

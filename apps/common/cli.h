@@ -3,6 +3,7 @@
 #include <charconv>
 #include <string>
 
+#include "engine/bake/form_factors.h"
 #include "engine/error.h"
 
 namespace bounce::cli {
@@ -16,6 +17,15 @@ T number(const std::string& flag, const std::string& text, T lo, T hi) {
   if (ec != std::errc() || ptr != end || !(value >= lo && value <= hi))
     throw Error(flag + " " + text + ": expected a number in " + std::to_string(lo) + ".." + std::to_string(hi));
   return value;
+}
+
+// Rays per vertex of the vertex gather: 0 (none) or kMinVertexGatherRays..kMaxVertexGatherRays.
+inline uint32_t vertexGatherRays(const std::string& flag, const std::string& text) {
+  const uint32_t rays = number<uint32_t>(flag, text, 0, bake::kMaxVertexGatherRays);
+  if (rays != 0 && rays < bake::kMinVertexGatherRays)
+    throw Error(flag + " " + text + ": 0 (none) or " + std::to_string(bake::kMinVertexGatherRays) + ".." +
+                std::to_string(bake::kMaxVertexGatherRays) + " rays per vertex");
+  return rays;
 }
 
 }  // namespace bounce::cli

@@ -113,6 +113,8 @@ int run(const walkthrough::Options& o) {
     bp.patches.patchSize = o.patchSize;
     bp.formFactors.raysPerPatch = o.rays;
     bp.formFactors.jobs = o.jobs;
+    bp.vertexGather.rays = o.vertexGather;
+    bp.vertexGather.seed = bp.formFactors.seed;
     bp.bounces = o.bounces;
     bp.compression = bake::parseCompression(o.compression);
     const std::filesystem::path file =

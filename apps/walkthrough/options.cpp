@@ -36,6 +36,8 @@ usage: walkthrough [options]
   --rebake             bake even if the file is valid
   --patches N          target patch count (default 1024)   --patch-size S  patch size instead
   --rays N             form-factor rays per patch (default 1024)
+  --vertex-gather R    rays per render vertex of the vertex gather, 16..255 (default 0: none,
+                       the vertices blend the patches' irradiance)
   --bounces K|inf      bounces in the matrix, 1..16 or inf (default inf)
   --compression C      matrix storage: block16 (default), block8 or none (dense fp32)
   --iterative-bounces K  bounces per frame of --gi iterative (default 3)
@@ -102,6 +104,7 @@ Options parseOptions(const std::vector<std::string>& args) {
     else if (a == "--patches") o.patches = number<uint32_t>(a, value(), 1, 1000000);
     else if (a == "--patch-size") o.patchSize = number<float>(a, value(), 1e-30f, 1e30f);
     else if (a == "--rays") o.rays = number<uint32_t>(a, value(), 16, 1u << 20);
+    else if (a == "--vertex-gather") o.vertexGather = cli::vertexGatherRays(a, value());
     else if (a == "--bounces") {
       const std::string& v = value();
       o.bounces = v == "inf" ? -1 : number<int>(a, v, 1, 16);

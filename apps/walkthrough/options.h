@@ -35,6 +35,7 @@ struct Options {
   uint32_t patches = 1024;           // target patch count (when patchSize is 0)
   float patchSize = 0;               // scene units
   uint32_t rays = 1024;              // form-factor rays per patch
+  uint32_t vertexGather = 0;         // rays per render vertex of the vertex gather; 0: none
   int bounces = -1;                  // -1: infinite
   std::string compression = "block16";
   int iterativeBounces = 3;          // --gi iterative: products with F per frame

@@ -49,6 +49,16 @@ Bake bakeScene(const scene::Scene& source, const BakeParams& params, scene::Scen
   bake.stageSeconds.emplace_back("form factors", secondsSince(start));
   progress.throwIfCancelled();
 
+  if (params.vertexGather.rays > 0) {
+    start = Clock::now();
+    VertexGatherOptions vg = params.vertexGather;
+    vg.jobs = jobs;
+    vg.seed = params.formFactors.seed;
+    bake.vertexGather = computeVertexGather(render, bake.patches, vg, progress);
+    bake.stageSeconds.emplace_back("vertex gather", secondsSince(start));
+    progress.throwIfCancelled();
+  }
+
   start = Clock::now();
   std::vector<glm::vec3> albedo(bake.patches.size());
   for (size_t i = 0; i < albedo.size(); ++i) albedo[i] = bake.patches.patches[i].albedo;

@@ -2,7 +2,7 @@
 // A bake: everything the GI passes need for one scene and one set of parameters - patches,
 // form factors, the (compressed) multi-bounce transport matrix and its alias tables - and the
 // bake itself: source scene -> patch size -> render mesh -> patches -> form factors -> matrix
-// -> blocks -> alias tables (temporal radiosity samples the blocks' rows through them).
+// -> blocks -> alias tables (and, when asked, the vertex gather: form_factors.h) (temporal radiosity samples the blocks' rows through them).
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -21,6 +21,7 @@ struct BakeParams {
   FormFactorOptions formFactors;  // jobs is not part of a bake's identity
   int bounces = kInfiniteBounces;
   Compression compression = Compression::Block16;
+  VertexGatherOptions vertexGather;  // rays 0: none; seed and jobs: formFactors' are used
 };
 
 struct Bake {
@@ -32,6 +33,7 @@ struct Bake {
   CompressedMatrix matrix;  // compression != None
   RowAliasTables aliasTables;  // compression != None: the two-level tables over `matrix`
   DenseRGB dense;           // compression == None
+  SparseMatrix vertexGather;  // params.vertexGather.rays > 0: render vertices x patches (form_factors.h)
   std::vector<std::pair<std::string, double>> stageSeconds;  // "patches", "form factors", ...
 };
 

@@ -199,6 +199,8 @@ std::string paramDifferences(const BakeParams& made, const BakeParams& asked) {
   if (made.formFactors.seed != asked.formFactors.seed)
     differ("seed " + std::to_string(made.formFactors.seed), std::to_string(asked.formFactors.seed));
   if (made.bounces != asked.bounces) differ(bouncesText(made.bounces) + " bounces", bouncesText(asked.bounces));
+  if (made.vertexGather.rays != asked.vertexGather.rays)
+    differ(std::to_string(made.vertexGather.rays) + " vertex-gather rays", std::to_string(asked.vertexGather.rays));
   if (made.compression != asked.compression)
     differ(std::string("compression ") + compressionText(made.compression), compressionText(asked.compression));
   return out;
@@ -337,6 +339,30 @@ std::string checkBake(const Bake& b, bool otherMatrixEmpty) {
     if (!(T.n == 0 && T.rowWeight.empty() && T.entries.empty()))
       if (std::string e = checkRowAliasTables(T, M); !e.empty()) return e;
   }
+  const SparseMatrix& G = b.vertexGather;
+  if (b.params.vertexGather.rays == 0) {
+    if (G.rows != 0 || G.cols != 0 || !G.rowStart.empty() || !G.column.empty() || !G.value.empty())
+      return "a vertex gather in a bake made without one";
+  } else {
+    const uint64_t V = ps.vertexWeights.size();
+    if (G.rows != V || G.cols != n)
+      return "vertex gather is " + std::to_string(G.rows) + "x" + std::to_string(G.cols) + " for " + std::to_string(V) +
+             " vertices and " + std::to_string(n) + " patches";
+    if (G.value.size() != G.column.size()) return "vertex gather values and columns differ in number";
+    if (std::string e = checkOffsets(G.rowStart, V + 1, G.column.size(), "vertex-gather rowStart"); !e.empty()) return e;
+    const float R = float(b.params.vertexGather.rays);
+    for (uint64_t r = 0; r < V; ++r)
+      for (uint64_t k = G.rowStart[r]; k < G.rowStart[r + 1]; ++k) {
+        if (G.column[k] >= n || (k > G.rowStart[r] && G.column[k] <= G.column[k - 1]))
+          return "vertex-gather row " + std::to_string(r) + " has column " + std::to_string(G.column[k]) +
+                 " out of range or order";
+        // Counts of rays: the GPU stores them in 8 bits.
+        const float count = G.value[k] * R;
+        if (!(finite(G.value[k]) && count >= 0.5f && count <= R + 0.5f && std::abs(count - std::round(count)) < 1e-3f))
+          return "vertex-gather row " + std::to_string(r) + " has value " + floatText(G.value[k]) + ", not a ray count / " +
+                 std::to_string(b.params.vertexGather.rays);
+      }
+  }
   for (const auto& [name, seconds] : b.stageSeconds) {
     if (name.size() > kMaxStageName) return "stage name of " + std::to_string(name.size()) + " bytes";
     if (!(std::isfinite(seconds) && seconds >= 0)) return "stage '" + name + "' took " + floatText(seconds) + " s";
@@ -469,6 +495,12 @@ void writePayload(Writer& w, const Bake& b) {
   const DenseRGB& D = compressed ? noDense : b.dense;
   w.put(D.n);
   for (const auto& c : D.channel) w.putArray(c);
+  const SparseMatrix& G = b.vertexGather;
+  w.put(G.rows);
+  w.put(G.cols);
+  w.putArray(G.rowStart);
+  w.putArray(G.column);
+  w.putArray(G.value);
 
   w.put<uint64_t>(b.stageSeconds.size());
   for (const auto& [name, seconds] : b.stageSeconds) {
@@ -491,6 +523,7 @@ void fillHeader(uint8_t* h, uint64_t sceneHash, const BakeParams& p, uint64_t pa
   storeLittle<uint32_t>(h + 48, p.formFactors.seed);
   storeLittle<int32_t>(h + 52, p.bounces);
   storeLittle<uint32_t>(h + 56, compressionCode(p.compression));
+  storeLittle<uint32_t>(h + 60, p.vertexGather.rays);
   storeLittle<uint64_t>(h + 64, payloadBytes);
   storeLittle<uint64_t>(h + kBakePayloadChecksumOffset, payloadSum);
   storeLittle<uint64_t>(h + kBakeHeaderChecksumOffset, bakeChecksum(h, kBakeHeaderBytes));
@@ -656,6 +689,12 @@ void readPayload(Reader& r, Bake& b) {
   DenseRGB& D = b.dense;
   D.n = r.get<uint32_t>();
   for (auto& c : D.channel) r.getArray(c, "dense matrix");
+  SparseMatrix& G = b.vertexGather;
+  G.rows = r.get<uint32_t>();
+  G.cols = r.get<uint32_t>();
+  r.getArray(G.rowStart, "vertex-gather row starts");
+  r.getArray(G.column, "vertex-gather columns");
+  r.getArray(G.value, "vertex-gather values");
 
   b.stageSeconds.resize(r.count(kMinStageBytes, "stage times"));
   for (auto& [name, seconds] : b.stageSeconds) {
@@ -719,6 +758,11 @@ BakeFileResult readChecked(const fs::path& path, uint64_t sceneHash, const BakeP
   made.bounces = loadLittle<int32_t>(header + 52);
   const uint32_t compression = loadLittle<uint32_t>(header + 56);
   if (compression > 2) throw CorruptFile("compression code " + std::to_string(compression));
+  made.vertexGather.rays = loadLittle<uint32_t>(header + 60);
+  if (made.vertexGather.rays != 0 &&
+      (made.vertexGather.rays < kMinVertexGatherRays || made.vertexGather.rays > kMaxVertexGatherRays))
+    throw CorruptFile("vertex-gather rays " + std::to_string(made.vertexGather.rays));
+  made.vertexGather.seed = made.formFactors.seed;
   made.compression = compression == 0 ? Compression::None : compression == 1 ? Compression::Block8 : Compression::Block16;
   const uint64_t payloadBytes = loadLittle<uint64_t>(header + 64);
   const uint64_t payloadSum = loadLittle<uint64_t>(header + kBakePayloadChecksumOffset);

@@ -3,7 +3,7 @@
 //   header: magic "BOUNCEBK", format version, scene hash, the BakeParams, payload size and a
 //           64-bit checksum of the payload
 //   payload: the Bake's sections (patches, samples, vertex weights, form factors, matrix,
-//           alias tables), each with its element count; a compressed bake's alias tables
+//           alias tables, vertex gather), each with its element count; a compressed bake's alias tables
 //           may be absent (an empty section: the GI builds them when it needs them)
 // Written to a temporary file and renamed, so an interrupted write never leaves a broken
 // file. Reading checks everything; a file that does not fit is reported, never trusted.
@@ -20,7 +20,7 @@
 //   40  u32     PatchOptions::samplesPerPatch
 //   44  u32     FormFactorOptions::raysPerPatch  48  u32  FormFactorOptions::seed
 //   52  i32     bounces (kInfiniteBounces = -1)  56  u32  compression (0 none, 1 block8, 2 block16)
-//   60  u32     0
+//   60  u32     VertexGatherOptions::rays (0: none; version 7)
 //   64  u64     payload bytes (the file is exactly header + payload bytes)
 //   72  u64     bakeChecksum() of the payload
 // Payload: every array is a u64 element count followed by its elements; the order is that
@@ -36,8 +36,9 @@
 namespace bounce::bake {
 
 // 2: block offsets and colour factors; 3: offsets times t; 4: alias tables (temporal
-// radiosity); 5, 6: alias-table weights from the codes and block maps only (cheaper sampling)
-constexpr uint32_t kBakeFileVersion = 6;
+// radiosity); 5, 6: alias-table weights from the codes and block maps only (cheaper sampling);
+// 7: the vertex gather (rays in the header, its sparse rows after the dense matrix)
+constexpr uint32_t kBakeFileVersion = 7;
 constexpr uint32_t kBakeHeaderBytes = 80;
 constexpr size_t kBakeHeaderChecksumOffset = 16;
 constexpr size_t kBakePayloadChecksumOffset = 72;

@@ -25,6 +25,7 @@ namespace bounce::bake {
 namespace {
 
 constexpr const char* kStage = "form factors";
+constexpr const char* kVertexGatherStage = "vertex gather";
 constexpr uint32_t kMinRays = 16, kMaxRays = 1u << 20;
 // Per-triangle hit info: the patch in the low 31 bits, this bit when a hit on the back side counts
 // too (double-sided material).
@@ -330,6 +331,90 @@ struct Tracer {
   const FormFactorOptions& options;
   RTCScene rtc;
   const std::vector<uint32_t>* const* hitInfo;  // per Embree geometry ID: per primID
+  const std::vector<uint32_t>* firstTriangle = nullptr;  // vertex gather: per vertex, its first triangle
+
+  // Traces sc.rays[0..n) and counts their hits per patch (sc.count, sc.touched).
+  void countHits(Scratch& sc, uint32_t n) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    rtcIntersect1M(rtc, &ctx, sc.rays.data(), n, sizeof(RTCRayHit));
+    for (uint32_t k = 0; k < n; ++k) {
+      const RTCRayHit& rh = sc.rays[k];
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;  // escaped: counts nowhere
+      uint32_t info = (*hitInfo[rh.hit.geomID])[rh.hit.primID];
+      // Embree's Ng is (v1 - v0) x (v2 - v0): it points to the counter-clockwise (front) side.
+      float facing = rh.ray.dir_x * rh.hit.Ng_x + rh.ray.dir_y * rh.hit.Ng_y + rh.ray.dir_z * rh.hit.Ng_z;
+      if (!(facing < 0) && !(info & kBackCounts)) continue;  // the back of a one-sided surface absorbs
+      uint32_t j = info & kPatchMask;
+      if (sc.count[j]++ == 0) sc.touched.push_back(j);
+    }
+  }
+
+  // Appends the counted row (count / R per patch hit, columns ascending) and clears the counts.
+  static void emitRow(Scratch& sc, uint32_t R, RowBlock& out) {
+    std::sort(sc.touched.begin(), sc.touched.end());
+    for (uint32_t j : sc.touched) {
+      out.column.push_back(j);
+      out.value.push_back(float(double(sc.count[j]) / double(R)));
+      sc.count[j] = 0;
+    }
+    out.rowLength.push_back(uint32_t(sc.touched.size()));
+    sc.touched.clear();
+  }
+
+  // Fills one ray: origin o, unit direction d.
+  static void setRay(RTCRayHit& rh, const glm::vec3& p, const glm::vec3& dir, uint32_t id) {
+    rh.ray.org_x = p.x;
+    rh.ray.org_y = p.y;
+    rh.ray.org_z = p.z;
+    rh.ray.tnear = 0;  // the origin is already off the surface; see the header
+    rh.ray.dir_x = dir.x;
+    rh.ray.dir_y = dir.y;
+    rh.ray.dir_z = dir.z;
+    rh.ray.time = 0;
+    rh.ray.tfar = std::numeric_limits<float>::infinity();
+    rh.ray.mask = 0xffffffffu;
+    rh.ray.id = id;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  }
+
+  // Traces the rays of render vertex v about its normal (vertex gather) and appends its row.
+  void traceVertex(uint32_t v, uint32_t R, uint32_t seed, Scratch& sc, RowBlock& out) const {
+    const scene::Vertex& vx = scene.vertices[v];
+    glm::vec3 n = vx.normal;
+    const float len = glm::length(n);
+    n = len > 0 && std::isfinite(len) ? n / len : ps.patches[ps.vertexWeights[v].patch[0]].normal;
+    glm::vec3 t, b;
+    basis(n, t, b);
+    const glm::vec3 a = glm::abs(vx.position);
+    const float offset = std::max(1e-4f * ps.patchSize, 0x1p-18f * std::max(a.x, std::max(a.y, a.z)));
+    // Also pulled into its first triangle (towards its centroid), off the triangle's edges: a
+    // vertex on a corner or where a wall meets the floor lies in the plane of the neighbouring
+    // face, and rays started there would slip past that face's edge.
+    glm::vec3 origin = vx.position + offset * n;
+    if (firstTriangle && (*firstTriangle)[v] != UINT32_MAX) {
+      const uint32_t* idx = &scene.indices[3 * size_t((*firstTriangle)[v])];
+      const glm::vec3 c = (scene.vertices[idx[0]].position + scene.vertices[idx[1]].position +
+                           scene.vertices[idx[2]].position) / 3.0f;
+      const glm::vec3 in = c - vx.position;
+      const float d = glm::length(in);
+      if (d > 0 && std::isfinite(d)) origin += in * (std::min(0.5f * d, std::max(1e-3f * ps.patchSize, offset)) / d);
+    }
+    const Seeds4D seeds(seed ^ 0x5f3759dfu, v);
+    for (uint32_t first = 0; first < R; first += kBatch) {
+      const uint32_t count = std::min(kBatch, R - first);
+      for (uint32_t k = 0; k < count; ++k) {
+        const glm::vec4 u = rayCoordinates(first + k, seeds);
+        const glm::vec3 d = cosineHemisphere(glm::vec2(u.x, u.y));
+        setRay(sc.rays[k], origin, d.x * t + d.y * b + d.z * n, k);
+      }
+      countHits(sc, count);
+    }
+    emitRow(sc, R, out);
+  }
 
   // Traces the R rays of patch i and appends its sorted row to out.
   void tracePatch(uint32_t i, Scratch& sc, RowBlock& out) const {
@@ -373,7 +458,6 @@ struct Tracer {
 
     const Seeds4D seeds(options.seed, i);
 
-    RTCIntersectContext ctx;
     for (uint32_t first = 0; first < R; first += kBatch) {
       uint32_t n = std::min(kBatch, R - first);
       for (uint32_t k = 0; k < n; ++k) {
@@ -395,61 +479,26 @@ struct Tracer {
         glm::vec3 p = st.v0 + b1 * st.e1 + b2 * st.e2 + st.offset * st.n;
         glm::vec3 d = cosineHemisphere(ud);
         glm::vec3 dir = d.x * st.t + d.y * st.b + d.z * st.n;
-        RTCRayHit& rh = sc.rays[k];
-        rh.ray.org_x = p.x;
-        rh.ray.org_y = p.y;
-        rh.ray.org_z = p.z;
-        rh.ray.tnear = 0;  // the origin is already off the surface; see the header
-        rh.ray.dir_x = dir.x;
-        rh.ray.dir_y = dir.y;
-        rh.ray.dir_z = dir.z;
-        rh.ray.time = 0;
-        rh.ray.tfar = std::numeric_limits<float>::infinity();
-        rh.ray.mask = 0xffffffffu;
-        rh.ray.id = k;
-        rh.ray.flags = 0;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        setRay(sc.rays[k], p, dir, k);
       }
-      rtcInitIntersectContext(&ctx);
-      ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-      rtcIntersect1M(rtc, &ctx, sc.rays.data(), n, sizeof(RTCRayHit));
-      for (uint32_t k = 0; k < n; ++k) {
-        const RTCRayHit& rh = sc.rays[k];
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;  // escaped: counts nowhere
-        uint32_t info = (*hitInfo[rh.hit.geomID])[rh.hit.primID];
-        // Embree's Ng is (v1 - v0) x (v2 - v0): it points to the counter-clockwise (front) side.
-        float facing = rh.ray.dir_x * rh.hit.Ng_x + rh.ray.dir_y * rh.hit.Ng_y + rh.ray.dir_z * rh.hit.Ng_z;
-        if (!(facing < 0) && !(info & kBackCounts)) continue;  // the back of a one-sided surface absorbs
-        uint32_t j = info & kPatchMask;
-        if (sc.count[j]++ == 0) sc.touched.push_back(j);
-      }
+      countHits(sc, n);
     }
-
-    std::sort(sc.touched.begin(), sc.touched.end());
-    for (uint32_t j : sc.touched) {
-      out.column.push_back(j);
-      out.value.push_back(float(double(sc.count[j]) / double(R)));
-      sc.count[j] = 0;
-    }
-    out.rowLength.push_back(uint32_t(sc.touched.size()));
-    sc.touched.clear();
+    emitRow(sc, R, out);
   }
 };
 
-}  // namespace
+// The render mesh in Embree with each triangle's patch and side rule (kBackCounts) and the
+// alpha test of MASK materials: what form-factor and vertex-gather rays hit.
+struct RayScene {
+  std::vector<uint32_t> hitInfo[2];
+  MaskData mask;
+  DevicePtr device;
+  ScenePtr rtc;
+  const std::vector<uint32_t>* hitInfoById[2] = {nullptr, nullptr};
+};
 
-SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet& patches,
-                                const FormFactorOptions& options, const Progress& progress,
-                                FormFactorStats* stats) {
-  auto start = std::chrono::steady_clock::now();
-  validate(renderScene, patches, options);
-  progress.throwIfCancelled();
-  progress(kStage, 0.0);
-
-  const uint32_t N = uint32_t(patches.size());
+void buildRayScene(const scene::Scene& renderScene, const PatchSet& patches, RayScene& out) {
   const size_t triangles = renderScene.indices.size() / 3;
-
   // Triangles of MASK materials go into a second geometry with the alpha-test filter, so the
   // (usually much larger) opaque geometry runs without a callback.
   std::vector<uint8_t> triMaterialFlags(triangles, 0);  // bit 0 double-sided, bit 1 masked
@@ -464,13 +513,13 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
   }
   std::vector<uint32_t> geomTriangles[2];
   for (uint32_t t = 0; t < triangles; ++t) geomTriangles[(triMaterialFlags[t] & 2) ? 1 : 0].push_back(t);
-  std::vector<uint32_t> hitInfo[2];
+  std::vector<uint32_t>* hitInfo = out.hitInfo;
   for (int g = 0; g < 2; ++g) {
     hitInfo[g].reserve(geomTriangles[g].size());
     for (uint32_t t : geomTriangles[g])
       hitInfo[g].push_back(patches.trianglePatch[t] | ((triMaterialFlags[t] & 1) ? kBackCounts : 0));
   }
-  MaskData mask;
+  MaskData& mask = out.mask;
   for (const scene::Material& m : renderScene.materials) {
     MaskMaterial mm;
     mm.alphaFactor = m.baseColorFactor.a;
@@ -489,17 +538,19 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
     mask.triangles.push_back(mt);
   }
 
-  DevicePtr device(rtcNewDevice(nullptr));
+  DevicePtr& device = out.device;
+  device.reset(rtcNewDevice(nullptr));
   if (!device)
     fail("cannot create an Embree device (error " + std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
-  ScenePtr rtc(rtcNewScene(device.get()));
+  ScenePtr& rtc = out.rtc;
+  rtc.reset(rtcNewScene(device.get()));
   // ROBUST: conservative traversal, so no ray slips through between the triangles of a closed
   // mesh (whose row sums must be 1). Without it 0.06 % fewer of Sponza's rays hit anything; it
   // costs about 20 % of the tracing time. HIGH quality traced about 10 % faster than MEDIUM.
   rtcSetSceneFlags(rtc.get(), RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(rtc.get(), RTC_BUILD_QUALITY_HIGH);
   const size_t vertexCount = renderScene.vertices.size();
-  const std::vector<uint32_t>* hitInfoById[2] = {nullptr, nullptr};
+  const std::vector<uint32_t>** hitInfoById = out.hitInfoById;
   for (unsigned g = 0; g < 2; ++g) {
     if (geomTriangles[g].empty()) continue;
     RTCGeometry geom = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -541,23 +592,27 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
     rtcCommitScene(rtc.get());
   });
   checkDevice(device.get(), "building the ray-tracing scene");
-  progress.throwIfCancelled();
 
-  // Rows in blocks: at most ~256 blocks (one progress report each), at least a few per thread.
-  const uint32_t blockCount = std::min<uint32_t>(N, 256);
-  const uint32_t blockSize = (N + blockCount - 1) / blockCount;
-  const uint32_t blocks = (N + blockSize - 1) / blockSize;
-  std::vector<RowBlock> rows(blocks);
+}
+
+// Rows 0..rows-1 traced in parallel blocks (at most ~256, one progress report each) by
+// traceRow(row, scratch, block), concatenated in row order: the result does not depend on the
+// thread count.
+template <class TraceRow>
+SparseMatrix traceRows(uint32_t rows, uint32_t cols, uint32_t countSize, unsigned jobs, const char* stage,
+                       const Progress& progress, const TraceRow& traceRow) {
+  const uint32_t blockCount = std::max<uint32_t>(1, std::min<uint32_t>(rows, 256));
+  const uint32_t blockSize = std::max<uint32_t>(1, (rows + blockCount - 1) / blockCount);
+  const uint32_t blocks = (rows + blockSize - 1) / blockSize;
+  std::vector<RowBlock> out(blocks);
   std::atomic<uint32_t> rowsDone{0};
-
-  Tracer tracer{renderScene, patches, options, rtc.get(), hitInfoById};
   tbb::enumerable_thread_specific<Scratch> scratch([&] {
     Scratch s;
-    s.count.assign(N, 0);
+    s.count.assign(countSize, 0);
     s.rays.resize(kBatch);
     return s;
   });
-  unsigned threads = options.jobs ? options.jobs : unsigned(tbb::info::default_concurrency());
+  unsigned threads = jobs ? jobs : unsigned(tbb::info::default_concurrency());
   tbb::task_arena arena(int(std::max(1u, threads)));
   arena.execute([&] {
     tbb::parallel_for(
@@ -566,42 +621,59 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
           FlushDenormals ftz;
           Scratch& sc = scratch.local();
           for (uint32_t blk = range.begin(); blk != range.end(); ++blk) {
-            RowBlock& out = rows[blk];
-            uint32_t first = blk * blockSize, last = std::min(N, first + blockSize);
-            out.rowLength.reserve(last - first);
+            RowBlock& block = out[blk];
+            uint32_t first = blk * blockSize, last = std::min(rows, first + blockSize);
+            block.rowLength.reserve(last - first);
             for (uint32_t i = first; i < last; ++i) {
               progress.throwIfCancelled();
-              tracer.tracePatch(i, sc, out);
+              traceRow(i, sc, block);
             }
             uint32_t done = rowsDone.fetch_add(last - first) + (last - first);
-            progress(kStage, double(done) / double(N));
+            progress(stage, double(done) / double(rows));
           }
         },
         tbb::simple_partitioner());
   });
-  checkDevice(device.get(), "tracing");
-  scratch.clear();
-  rtc.reset();
-  device.reset();
-
   // Concatenate the blocks in row order, freeing each as it is copied (peak about 2 nnz).
-  SparseMatrix F;
-  F.rows = F.cols = N;
-  F.rowStart.assign(size_t(N) + 1, 0);
+  SparseMatrix M;
+  M.rows = rows;
+  M.cols = cols;
+  M.rowStart.assign(size_t(rows) + 1, 0);
   uint64_t nnz = 0;
-  for (const RowBlock& b : rows) nnz += b.value.size();
-  F.column.reserve(nnz);
-  F.value.reserve(nnz);
+  for (const RowBlock& b : out) nnz += b.value.size();
+  M.column.reserve(nnz);
+  M.value.reserve(nnz);
   uint32_t r = 0;
-  for (RowBlock& b : rows) {
+  for (RowBlock& b : out) {
     for (uint32_t len : b.rowLength) {
-      F.rowStart[r + 1] = F.rowStart[r] + len;
+      M.rowStart[r + 1] = M.rowStart[r] + len;
       ++r;
     }
-    F.column.insert(F.column.end(), b.column.begin(), b.column.end());
-    F.value.insert(F.value.end(), b.value.begin(), b.value.end());
+    M.column.insert(M.column.end(), b.column.begin(), b.column.end());
+    M.value.insert(M.value.end(), b.value.begin(), b.value.end());
     b = RowBlock();
   }
+  return M;
+}
+
+}  // namespace
+
+SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet& patches,
+                                const FormFactorOptions& options, const Progress& progress,
+                                FormFactorStats* stats) {
+  auto start = std::chrono::steady_clock::now();
+  validate(renderScene, patches, options);
+  progress.throwIfCancelled();
+  progress(kStage, 0.0);
+
+  const uint32_t N = uint32_t(patches.size());
+  RayScene rs;
+  buildRayScene(renderScene, patches, rs);
+  progress.throwIfCancelled();
+  const Tracer tracer{renderScene, patches, options, rs.rtc.get(), rs.hitInfoById};
+  SparseMatrix F = traceRows(N, N, N, options.jobs, kStage, progress,
+                             [&](uint32_t i, Scratch& sc, RowBlock& out) { tracer.tracePatch(i, sc, out); });
+  checkDevice(rs.device.get(), "tracing");
 
   if (stats) {
     *stats = formFactorStats(F, patches);
@@ -610,6 +682,36 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
   }
   progress(kStage, 1.0);
   return F;
+}
+
+SparseMatrix computeVertexGather(const scene::Scene& renderScene, const PatchSet& patches,
+                                 const VertexGatherOptions& options, const Progress& progress) {
+  if (options.rays < kMinVertexGatherRays || options.rays > kMaxVertexGatherRays)
+    throw Error("vertex gather: " + std::to_string(options.rays) + " rays per vertex is outside " +
+                std::to_string(kMinVertexGatherRays) + ".." + std::to_string(kMaxVertexGatherRays));
+  if (options.jobs > 4096) throw Error("vertex gather: jobs " + std::to_string(options.jobs) + " is absurd");
+  FormFactorOptions ffOptions;
+  ffOptions.raysPerPatch = kMinRays;
+  validate(renderScene, patches, ffOptions);
+  const uint32_t V = uint32_t(renderScene.vertices.size());
+  if (patches.vertexWeights.size() != V)
+    throw Error("vertex gather: " + std::to_string(patches.vertexWeights.size()) + " vertex weights for " +
+                std::to_string(V) + " render vertices");
+  progress.throwIfCancelled();
+  progress(kVertexGatherStage, 0.0);
+  RayScene rs;
+  buildRayScene(renderScene, patches, rs);
+  progress.throwIfCancelled();
+  std::vector<uint32_t> firstTriangle(V, UINT32_MAX);
+  for (size_t i = renderScene.indices.size(); i-- > 0;) firstTriangle[renderScene.indices[i]] = uint32_t(i / 3);
+  const Tracer tracer{renderScene, patches, ffOptions, rs.rtc.get(), rs.hitInfoById, &firstTriangle};
+  SparseMatrix G = traceRows(V, uint32_t(patches.size()), uint32_t(patches.size()), options.jobs,
+                             kVertexGatherStage, progress, [&](uint32_t v, Scratch& sc, RowBlock& out) {
+                               tracer.traceVertex(v, options.rays, options.seed, sc, out);
+                             });
+  checkDevice(rs.device.get(), "tracing");
+  progress(kVertexGatherStage, 1.0);
+  return G;
 }
 
 glm::vec4 detail::rayCoordinates(uint32_t seed, uint32_t patch, uint32_t ray) {

@@ -51,6 +51,26 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
                                 const FormFactorOptions& options, const Progress& progress = {},
                                 FormFactorStats* stats = nullptr);
 
+// Vertex gather (the final gather of radiosity): per render vertex, cosine-weighted rays about
+// its normal (a degenerate normal: its first patch's) from the vertex lifted like a patch's
+// ray origins, with the form factors' hit rules; G_vj = the fraction of v's rays that reach
+// patch j. Forward shading then gets E_v = sum_j G_vj B_j with the patches' radiosity
+// B = B0 + rho H instead of a blend of the nearby patches' H: contact shadows, the inside of
+// folds and the dark side of thin walls at the render mesh's resolution, not the patches'.
+// Rays are a Sobol sequence per (seed, vertex), so G does not depend on jobs.
+constexpr uint32_t kMinVertexGatherRays = 16, kMaxVertexGatherRays = 255;  // counts fit 8 bits on the GPU
+
+struct VertexGatherOptions {
+  uint32_t rays = 0;  // per vertex; 0: no vertex gather (the patches' H is blended)
+  uint32_t seed = 1;
+  unsigned jobs = 0;
+};
+
+// G (render vertices x patches). Throws bounce::Error for rays outside
+// kMinVertexGatherRays..kMaxVertexGatherRays or an inconsistent patch set, bake::Cancelled.
+SparseMatrix computeVertexGather(const scene::Scene& renderScene, const PatchSet& patches,
+                                 const VertexGatherOptions& options, const Progress& progress = {});
+
 // The statistics of an F (row sums, reciprocity) without rays/seconds.
 FormFactorStats formFactorStats(const SparseMatrix& F, const PatchSet& patches);
 

@@ -226,4 +226,16 @@ std::vector<glm::dvec3> multiply(const DenseRGB& m, const std::vector<glm::vec3>
   return y;
 }
 
+std::vector<glm::dvec3> referenceVertexGather(const SparseMatrix& G, const std::vector<glm::vec3>& albedo,
+                                              const std::vector<glm::vec3>& B0, const std::vector<glm::vec3>& H) {
+  if (albedo.size() != G.cols || B0.size() != G.cols || H.size() != G.cols || G.rowStart.size() != size_t(G.rows) + 1)
+    throw Error("referenceVertexGather: sizes disagree");
+  std::vector<glm::dvec3> B(G.cols);
+  for (size_t j = 0; j < B.size(); ++j) B[j] = glm::dvec3(B0[j]) + glm::dvec3(albedo[j]) * glm::dvec3(H[j]);
+  std::vector<glm::dvec3> E(G.rows, glm::dvec3(0));
+  for (uint32_t v = 0; v < G.rows; ++v)
+    for (uint64_t k = G.rowStart[v]; k < G.rowStart[v + 1]; ++k) E[v] += double(G.value[k]) * B[G.column[k]];
+  return E;
+}
+
 }  // namespace bounce::bake

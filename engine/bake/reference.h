@@ -25,6 +25,11 @@ std::vector<glm::dvec3> referenceIndirect(const SparseMatrix& F, const std::vect
                                           double tolerance = 1e-13, int maxIterations = 1000000,
                                           ReferenceStats* stats = nullptr);
 
+// The vertex gather's irradiance per render vertex, E_v = sum_j G_vj (B0_j + rho_j H_j), in
+// double precision (form_factors.h, computeVertexGather). Throws bounce::Error if sizes disagree.
+std::vector<glm::dvec3> referenceVertexGather(const SparseMatrix& G, const std::vector<glm::vec3>& albedo,
+                                              const std::vector<glm::vec3>& B0, const std::vector<glm::vec3>& H);
+
 // y = M x in double precision, for a dense matrix.
 std::vector<glm::dvec3> multiply(const DenseRGB& m, const std::vector<glm::vec3>& x);
 

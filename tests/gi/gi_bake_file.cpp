@@ -116,6 +116,12 @@ void expectSameBake(const Bake& a, const Bake& b) {
   EXPECT_EQ(a.params.formFactors.seed, b.params.formFactors.seed);
   EXPECT_EQ(a.params.bounces, b.params.bounces);
   EXPECT_EQ(a.params.compression, b.params.compression);
+  EXPECT_EQ(a.params.vertexGather.rays, b.params.vertexGather.rays);
+  EXPECT_EQ(a.vertexGather.rows, b.vertexGather.rows);
+  EXPECT_EQ(a.vertexGather.cols, b.vertexGather.cols);
+  EXPECT_EQ(a.vertexGather.rowStart, b.vertexGather.rowStart);
+  EXPECT_EQ(a.vertexGather.column, b.vertexGather.column);
+  EXPECT_EQ(a.vertexGather.value, b.vertexGather.value);
   EXPECT_EQ(a.sceneHash, b.sceneHash);
   const PatchSet &p = a.patches, &q = b.patches;
   EXPECT_EQ(p.patchSize, q.patchSize);
@@ -260,6 +266,36 @@ TEST_F(BakeFileTest, CompressedRoundTripIsExact) {
     expectSameBake(b, *r.bake);
     EXPECT_GT(r.bake->matrix.blockCount(), 0u);
   }
+}
+
+// A vertex gather (rows of ray counts / R per render vertex) survives the file; one whose
+// values are no ray counts, or whose rays differ from the request, is refused.
+TEST_F(BakeFileTest, VertexGatherRoundTripAndStale) {
+  Bake b = syntheticBake(Compression::Block16);
+  const uint32_t V = uint32_t(b.patches.vertexWeights.size()), n = uint32_t(b.patches.size()), R = 32;
+  b.params.vertexGather.rays = R;
+  b.vertexGather.rows = V;
+  b.vertexGather.cols = n;
+  b.vertexGather.rowStart.push_back(0);
+  for (uint32_t v = 0; v < V; ++v) {
+    for (uint32_t j = v % 3; j < n; j += 5) {
+      b.vertexGather.column.push_back(j);
+      b.vertexGather.value.push_back(float(1 + (v + j) % 7) / float(R));
+    }
+    b.vertexGather.rowStart.push_back(b.vertexGather.column.size());
+  }
+  const fs::path file = dir_ / "vertex-gather.bounce-bake";
+  writeBakeFile(file, b);
+  const BakeFileResult r = readBakeFile(file, b.sceneHash, b.params);
+  ASSERT_EQ(r.state, BakeFileState::Ok) << r.message;
+  expectSameBake(b, *r.bake);
+  BakeParams p = b.params;
+  p.vertexGather.rays = 0;
+  const BakeFileResult s = readBakeFile(file, b.sceneHash, p);
+  EXPECT_EQ(s.state, BakeFileState::Stale);
+  EXPECT_NE(s.message.find("made for 32 vertex-gather rays, 0 asked"), std::string::npos) << s.message;
+  b.vertexGather.value[3] = 0.3f / float(R);  // not a whole number of rays
+  EXPECT_THROW(writeBakeFile(dir_ / "bad.bounce-bake", b), Error);
 }
 
 TEST_F(BakeFileTest, DenseRoundTripIsExact) {

@@ -11,6 +11,7 @@
 
 #include "engine/bake/bake.h"
 #include "engine/bake/reference.h"
+#include "engine/error.h"
 #include "passes/renderer.h"
 #include "tests/support/direct_reference.h"
 #include "tests/support/vulkan_test.h"
@@ -193,6 +194,49 @@ TEST_F(GiGpu, SpreadBlendsPatchIrradianceIntoVertices) {
     worst = std::max(worst, l1(glm::dvec3(glm::vec3(v[i])) - e) / std::max(l1(e), 1e-6));
   }
   EXPECT_LT(worst, 1e-5);
+}
+
+// The vertex gather (a bake with per-vertex rows) against its double-precision reference from
+// the same frame's B0 and H; bad parameters are refused with a message.
+TEST_F(GiGpu, VertexGatherEqualsCpuReference) {
+  const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
+  bake::BakeParams params = smallParams(bake::Compression::Block16);
+  params.vertexGather.rays = 128;
+  scene::Scene render;
+  const bake::Bake b = bake::bakeScene(source, params, &render);
+  ASSERT_EQ(b.vertexGather.rows, render.vertices.size());
+  passes::Renderer r(ctx(), render, {}, &b);
+  r.renderOffscreen(cornellFrame(render), {64, 64}, false);
+  const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
+  std::vector<glm::vec4> v(render.vertices.size());
+  r.indirectIrradiance().download(v.data(), v.size() * sizeof(glm::vec4));
+  std::vector<glm::vec3> gpu(v.begin(), v.end());
+  const std::vector<glm::dvec3> expected = bake::referenceVertexGather(b.vertexGather, albedos(b), b0, h);
+  ASSERT_TRUE(allFinite(gpu));
+  EXPECT_LT(worstRelative(gpu, expected), 1e-4);
+  // It differs from the spread's patch blend (what it is for), by a few per cent on average.
+  double diff = 0, sum = 0;
+  for (size_t i = 0; i < v.size(); ++i) {
+    glm::dvec3 e(0);
+    const bake::VertexPatchWeights& w = b.patches.vertexWeights[i];
+    for (int k = 0; k < 4; ++k) e += double(w.weight[k]) * glm::dvec3(h[w.patch[k]]);
+    diff += l1(glm::dvec3(gpu[i]) - e);
+    sum += l1(e);
+  }
+  EXPECT_GT(diff / sum, 0.01);
+  EXPECT_LT(diff / sum, 0.5);
+
+  bake::BakeParams bad = params;
+  for (uint32_t rays : {8u, 256u}) {
+    bad.vertexGather.rays = rays;
+    try {
+      (void)bake::bakeScene(source, bad, nullptr);
+      ADD_FAILURE() << rays << " rays accepted";
+    } catch (const bounce::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("vertex gather: " + std::to_string(rays) + " rays per vertex"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 // Injection and gather run on the first frame and when the lights change, never otherwise.

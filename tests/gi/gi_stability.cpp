@@ -106,6 +106,42 @@ TEST_F(GiStability, FurnaceBoxMatchesAnalyticRadiosity) {
   }
 }
 
+// The vertex gather in the furnace: every vertex sees the closed box (its row sums to 1) and
+// the box's radiosity is uniform, so the per-vertex irradiance is B = e / (1 - rho) exactly,
+// at every scale - also for the vertices on the box's edges and corners, whose rays graze the
+// neighbouring faces.
+TEST_F(GiStability, FurnaceVertexGatherIsTheUniformRadiosity) {
+  for (float size : {1e-3f, 1.0f, 1e3f}) {
+    const float rho = 0.9f, e = 1.0f;
+    bake::BakeParams params;
+    params.patches.targetCount = 150;
+    params.formFactors.raysPerPatch = 256;
+    params.vertexGather.rays = 64;
+    params.compression = bake::Compression::Block16;
+    scene::Scene render;
+    const bake::Bake b = bake::bakeScene(furnaceBox(size, rho, e), params, &render);
+    ASSERT_EQ(b.vertexGather.rows, render.vertices.size());
+    for (uint32_t v = 0; v < b.vertexGather.rows; ++v) ASSERT_NEAR(b.vertexGather.rowSum(v), 1.0, 1e-6) << v;
+    passes::Renderer renderer(ctx(), render, {}, &b);
+    passes::FrameParams frame;
+    frame.camera = passes::initialCamera(render);
+    renderer.renderOffscreen(frame, {32, 32}, false);
+    bool vertexGather = false, spread = false;
+    for (const std::string& n : renderer.plan().passNames()) {
+      vertexGather |= n == "gi vertex gather";
+      spread |= n == "gi spread";
+    }
+    EXPECT_TRUE(vertexGather);
+    EXPECT_FALSE(spread) << "the vertex gather replaces the spread";
+    std::vector<glm::vec4> out(render.vertices.size());
+    renderer.indirectIrradiance().download(out.data(), out.size() * sizeof(glm::vec4));
+    // B = e / (1 - rho) up to the compressed matrix's error (rows of H within ~1 %).
+    double worst = 0;
+    for (const glm::vec4& x : out) worst = std::max(worst, std::abs(double(x.x) * (1 - rho) / e - 1.0));
+    EXPECT_LT(worst, 0.01) << "size " << size;
+  }
+}
+
 TEST_F(GiStability, FurnaceRowSumsAreOne) {
   const Result r = runGi(ctx(), furnaceBox(1.0f, 0.5f, 1.0f), 1, bake::Compression::None);
   EXPECT_NEAR(r.bake.formFactorStats.rowSumMin, 1.0, 1e-6);
