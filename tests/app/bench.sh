@@ -9,7 +9,7 @@ bench=$1 out=$2
 rm -rf "$out"; mkdir -p "$out"
 tiny=(--scene cornell-box --quick --patches 200 --rays 128 --frames 2 --size 64x64 --reference-spp 8
       --reference-cache "$out/cache")
-"$bench" "${tiny[@]}" --json "$out/bench.json" --report "$out/report" | tee "$out/log.txt"
+"$bench" "${tiny[@]}" --vertex-gather 0,32 --json "$out/bench.json" --report "$out/report" | tee "$out/log.txt"
 grep -q "not cached; rendered 8 spp" "$out/log.txt"
 json="$out/bench.json"
 test -s "$json"
@@ -26,7 +26,12 @@ import json, sys
 doc = json.load(open(sys.argv[1]))
 recs = doc["records"]
 # K 1,3,8,inf x (block16, none) + iterative K 1,3,8 + temporal Q 8, 32 (on block16 K=inf)
-assert len(recs) == 13, len(recs)
+# + the vertex gather on block16 K=inf
+assert len(recs) == 14, len(recs)
+vg = [r for r in recs if r["params"].get("vertex_gather_rays") == 32]
+assert len(vg) == 1 and vg[0]["params"]["bounces"] == "inf" and vg[0]["params"]["compression"] == "block16", vg
+assert "gi vertex gather" in vg[0]["pass_ms"] and "gi spread" not in vg[0]["pass_ms"], vg[0]["pass_ms"]
+assert vg[0]["vertex_gather_entries"] > 0 and vg[0]["bake_s"]["vertex gather"] > 0
 temporal = [r for r in recs if r["method"] == "temporal"]
 assert [r["params"]["Q"] for r in temporal] == [8, 32], temporal
 for r in temporal:
@@ -57,7 +62,7 @@ for a in front:   # no Pareto record is dominated by another record
 PY
 csv="$out/bench.csv"
 head -1 "$csv" | grep -q '^scene,method,patches,.*,gi_ms,frame_ms,gi_bytes,.*,ssim,.*,ssim_indirect,'
-test "$(wc -l < "$csv")" -eq 14
+test "$(wc -l < "$csv")" -eq 15
 html="$out/report/index.html"
 for key in '<svg' 'Pareto front' 'full image SSIM' 'indirect-only SSIM' 'reference.png' '_error.png' '<table'; do
   grep -q "$key" "$html" || { echo "index.html lacks $key"; exit 1; }
