@@ -53,6 +53,19 @@ void pushConstants(VkCommandBuffer cmd, const vk::Pipeline& p, const gpu::GiPush
   vkCmdPushConstants(cmd, p.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
 }
 
+// A zeroed vec4-per-patch buffer that a shader reads as a uniform buffer (all 64 KiB of its
+// array bound: on lavapipe a uniform load at differing addresses is a gather, a storage load
+// a loop over the SIMD lanes) where `rows` fit, else as a storage buffer; `uniform` says which.
+vk::Buffer patchVectorBuffer(const vk::Context& ctx, uint32_t rows, bool& uniform, const char* name) {
+  uniform = rows <= kGatherUniformX && ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
+  const VkDeviceSize bytes = uniform ? kGatherUniformX * 16 : VkDeviceSize(rows) * 16;
+  vk::Buffer b(ctx, bytes, kStorage | (uniform ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : 0), vk::MemoryUse::DeviceLocal,
+               name);
+  std::vector<uint8_t> zeros(bytes, 0);
+  b.upload(zeros.data(), bytes);
+  return b;
+}
+
 std::vector<glm::vec3> readVec4(const vk::Buffer& b, uint32_t n) {
   std::vector<glm::vec4> v(n);
   b.download(v.data(), VkDeviceSize(n) * sizeof(glm::vec4));
@@ -224,14 +237,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
   }
   primary_ = zeroed(ctx, VkDeviceSize(rowsForB0) * 16, "gi primary radiosity");
   // H: the spread reads it from a uniform buffer (all 64 KiB of the shader's array) where it fits.
-  uniformH_ = padded_ <= kGatherUniformX && ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
-  {
-    const VkDeviceSize bytes = uniformH_ ? kGatherUniformX * 16 : VkDeviceSize(padded_) * 16;
-    irradiance_ = vk::Buffer(ctx, bytes, kStorage | (uniformH_ ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : 0),
-                             vk::MemoryUse::DeviceLocal, "gi patch irradiance");
-    std::vector<uint8_t> zeros(bytes, 0);
-    irradiance_.upload(zeros.data(), bytes);
-  }
+  irradiance_ = patchVectorBuffer(ctx, padded_, uniformH_, "gi patch irradiance");
 
   inject_ = vk::createComputePipeline(
       ctx, spv_gi_inject_comp,
@@ -270,12 +276,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     vertexGatherStart_ = storage(ctx, starts, "gi vertex gather rows");
     vertexGatherEntries_ = storage(ctx, entries, "gi vertex gather entries");
     vertexGatherScale_ = 1.0f / float(rays);
-    uniformB_ = padded_ <= kGatherUniformX && ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
-    const VkDeviceSize bytes = uniformB_ ? kGatherUniformX * 16 : VkDeviceSize(padded_) * 16;
-    radiosity_ = vk::Buffer(ctx, bytes, kStorage | (uniformB_ ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : 0),
-                            vk::MemoryUse::DeviceLocal, "gi patch radiosity");
-    std::vector<uint8_t> zeros(bytes, 0);
-    radiosity_.upload(zeros.data(), bytes);
+    radiosity_ = patchVectorBuffer(ctx, padded_, uniformB_, "gi patch radiosity");
     radiosityPipe_ = vk::createComputePipeline(
         ctx, spv_gi_radiosity_comp,
         computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,

@@ -86,6 +86,16 @@ bool identical(const image::ImageRGBA32F& a, const image::ImageRGBA32F& b) {
   return a.width == b.width && a.height == b.height && a.pixels == b.pixels;
 }
 
+// The scene's first glTF camera as a pose.
+camera::CameraPose sceneCamera(const scene::Scene& s) {
+  camera::CameraPose cam;
+  const scene::Camera& c = s.cameras.at(0);
+  cam.position = c.position;
+  cam.orientation = *camera::lookAlong(c.forward, c.up);
+  cam.yfov = c.yfov;
+  return cam;
+}
+
 // The ray of pixel (x, y) from the engine's own matrices: the pixel centre's NDC point
 // unprojected through inverse(projection * view). Independent of the tracer's mapping.
 struct Ray {
@@ -431,11 +441,7 @@ TEST(PathTraceImages, DeterministicForASeedWhateverTheThreadCount) {
   const scene::Scene cornell = scene::loadScene(scene::builtinCornellBoxPath());
   ASSERT_EQ(cornell.lights.size(), 1u);
   const PathTracer pt(cornell);
-  camera::CameraPose cam;
-  const scene::Camera& c = cornell.cameras.at(0);
-  cam.position = c.position;
-  cam.orientation = *camera::lookAlong(c.forward, c.up);
-  cam.yfov = c.yfov;
+  const camera::CameraPose cam = sceneCamera(cornell);
   PathTraceSettings s = settings(40, 40, 6, 32, 42);
   s.jobs = 1;
   const auto one = pt.render(cam, cornell.lights, s);
@@ -475,11 +481,7 @@ TEST(PathTraceImages, DeterministicForASeedWhateverTheThreadCount) {
 TEST(PathTraceImages, ContinuedRenderAndHalvesAreTheSameSamples) {
   const scene::Scene cornell = scene::loadScene(scene::builtinCornellBoxPath());
   const PathTracer pt(cornell);
-  camera::CameraPose cam;
-  const scene::Camera& c = cornell.cameras.at(0);
-  cam.position = c.position;
-  cam.orientation = *camera::lookAlong(c.forward, c.up);
-  cam.yfov = c.yfov;
+  const camera::CameraPose cam = sceneCamera(cornell);
   PathTraceSettings s = settings(24, 24, 6, 32, 9);
   const auto whole = pt.render(cam, cornell.lights, s);
   s.spp = 2;
