@@ -261,9 +261,10 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     if (G.rows != vertices_ || G.cols != n_ || G.rowStart.size() != size_t(vertices_) + 1 ||
         G.column.size() != G.value.size() || G.rowStart.back() != G.value.size())
       throw Error("radiosity: the bake's vertex gather does not match its render vertices and patches");
-    if (rays < bake::kMinVertexGatherRays || rays > bake::kMaxVertexGatherRays || n_ > (1u << 24))
+    if (rays < bake::kMinVertexGatherRays || rays > bake::kMaxVertexGatherRays ||
+        n_ > (1u << bake::kVertexGatherPatchBits))
       throw Error("radiosity: a vertex gather of " + std::to_string(rays) + " rays for " + std::to_string(n_) +
-                  " patches does not fit its 24-bit patch and 8-bit count entries");
+                  " patches does not fit its 22-bit patch and 10-bit count entries");
     if (G.value.size() * 4 > maxRange_)
       throw Error("radiosity: the vertex gather's " + std::to_string(G.value.size()) +
                   " entries exceed the device's storage binding size (" + std::to_string(maxRange_) + " bytes)");
@@ -271,7 +272,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     std::vector<uint32_t> entries(std::max<size_t>(G.value.size(), 1), 0);
     for (size_t k = 0; k < G.value.size(); ++k) {
       const uint32_t count = uint32_t(std::lround(double(G.value[k]) * rays));
-      entries[k] = G.column[k] | (std::min(count, 255u) << 24);
+      entries[k] = G.column[k] | (std::min(count, bake::kMaxVertexGatherRays) << bake::kVertexGatherPatchBits);
     }
     vertexGatherStart_ = storage(ctx, starts, "gi vertex gather rows");
     vertexGatherEntries_ = storage(ctx, entries, "gi vertex gather entries");

@@ -1,8 +1,8 @@
 // Body of the vertex gather (engine/bake/form_factors.h, computeVertexGather): each render
 // vertex sums its sparse row over the patches' radiosity B, E_v = sum_j (count_vj / R) B_j,
 // the per-vertex indirect irradiance forward shading multiplies by the pixel's albedo (in
-// place of gi spread's blend of patch H). An entry is one word: the patch in bits 0..23, the
-// ray count in bits 24..31. gi_vertex_gather.comp reads B from a uniform buffer (up to 4096
+// place of gi spread's blend of patch H). An entry is one word: the patch in bits 0..21, the
+// ray count in bits 22..31. gi_vertex_gather.comp reads B from a uniform buffer (up to 4096
 // patches, a gather on lavapipe), gi_vertex_gather_wide.comp (BOUNCE_VERTEX_GATHER_B_STORAGE)
 // from a storage buffer.
 #include "shared.h"
@@ -26,7 +26,7 @@ void main() {
   vec3 sum = vec3(0);
   for (uint k = rowStart[v]; k < rowStart[v + 1u]; ++k) {
     uint e = entries[k];
-    sum += float(e >> 24) * b[e & 0xffffffu].rgb;
+    sum += float(e >> 22) * b[e & 0x3fffffu].rgb;  // form_factors.h: kVertexGatherPatchBits
   }
   indirect[v] = vec4(sum * push.scale.x, 0.0);
 }

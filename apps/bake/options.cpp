@@ -19,7 +19,7 @@ usage: bake [options]
   --patch-size S       patch size in scene units instead of a count
   --rays R             form-factor rays per patch, 16..1048576 (default 1024)
   --samples S          light-injection points per patch, 1..64 (default 8)
-  --vertex-gather R    rays per render vertex of the vertex gather, 16..255, or 0 (default:
+  --vertex-gather R    rays per render vertex of the vertex gather, 16..1023, or 0 (default:
                        none; the vertices blend the patches' irradiance)
   --bounces K|inf      bounces in the matrix, 1..16 or inf (default inf)
   --compression C      block16 (default), block8 or none (dense fp32)

@@ -36,7 +36,7 @@ usage: walkthrough [options]
   --rebake             bake even if the file is valid
   --patches N          target patch count (default 1024)   --patch-size S  patch size instead
   --rays N             form-factor rays per patch (default 1024)
-  --vertex-gather R    rays per render vertex of the vertex gather, 16..255 (default 0: none,
+  --vertex-gather R    rays per render vertex of the vertex gather, 16..1023 (default 0: none,
                        the vertices blend the patches' irradiance)
   --bounces K|inf      bounces in the matrix, 1..16 or inf (default inf)
   --compression C      matrix storage: block16 (default), block8 or none (dense fp32)

@@ -58,7 +58,9 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
 // B = B0 + rho H instead of a blend of the nearby patches' H: contact shadows, the inside of
 // folds and the dark side of thin walls at the render mesh's resolution, not the patches'.
 // Rays are a Sobol sequence per (seed, vertex), so G does not depend on jobs.
-constexpr uint32_t kMinVertexGatherRays = 16, kMaxVertexGatherRays = 255;  // counts fit 8 bits on the GPU
+// On the GPU an entry is one word: the patch in 22 bits, the ray count in 10.
+constexpr uint32_t kMinVertexGatherRays = 16, kMaxVertexGatherRays = 1023;
+constexpr uint32_t kVertexGatherPatchBits = 22;
 
 struct VertexGatherOptions {
   uint32_t rays = 0;  // per vertex; 0: no vertex gather (the patches' H is blended)

@@ -201,10 +201,12 @@ TEST_F(GiGpu, SpreadBlendsPatchIrradianceIntoVertices) {
 TEST_F(GiGpu, VertexGatherEqualsCpuReference) {
   const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
   bake::BakeParams params = smallParams(bake::Compression::Block16);
-  params.vertexGather.rays = 128;
+  params.vertexGather.rays = 1000;
   scene::Scene render;
   const bake::Bake b = bake::bakeScene(source, params, &render);
   ASSERT_EQ(b.vertexGather.rows, render.vertices.size());
+  // Counts above 8 bits occur (the GPU's entries keep 10).
+  EXPECT_GT(*std::max_element(b.vertexGather.value.begin(), b.vertexGather.value.end()) * 1000.0f, 255.5f);
   passes::Renderer r(ctx(), render, {}, &b);
   r.renderOffscreen(cornellFrame(render), {64, 64}, false);
   const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
@@ -227,7 +229,7 @@ TEST_F(GiGpu, VertexGatherEqualsCpuReference) {
   EXPECT_LT(diff / sum, 0.5);
 
   bake::BakeParams bad = params;
-  for (uint32_t rays : {8u, 256u}) {
+  for (uint32_t rays : {8u, 1024u}) {
     bad.vertexGather.rays = rays;
     try {
       (void)bake::bakeScene(source, bad, nullptr);
