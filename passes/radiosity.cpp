@@ -265,9 +265,22 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         n_ > (1u << bake::kVertexGatherPatchBits))
       throw Error("radiosity: a vertex gather of " + std::to_string(rays) + " rays for " + std::to_string(n_) +
                   " patches does not fit its 22-bit patch and 10-bit count entries");
-    if (G.value.size() * 4 > maxRange_)
-      throw Error("radiosity: the vertex gather's " + std::to_string(G.value.size()) +
-                  " entries exceed the device's storage binding size (" + std::to_string(maxRange_) + " bytes)");
+    // Chunks of whole rows whose entries fit one binding (offsets aligned down).
+    const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 4);
+    for (uint32_t v0 = 0; v0 < vertices_;) {
+      const VkDeviceSize start = VkDeviceSize(G.rowStart[v0]) * 4 / align * align;
+      uint32_t v1 = v0 + 1;
+      while (v1 < vertices_ && VkDeviceSize(G.rowStart[v1 + 1]) * 4 - start <= maxRange_) ++v1;
+      Chunk c;
+      c.firstRow = v0;
+      c.rows = v1 - v0;
+      c.offset = start;
+      c.range = std::max<VkDeviceSize>(VkDeviceSize(G.rowStart[v1]) * 4 - start, 4);
+      if (c.range > maxRange_) throw Error("radiosity: one vertex-gather row exceeds the device's binding size");
+      c.firstWord = uint32_t(start / 4);
+      vertexChunks_.push_back(c);
+      v0 = v1;
+    }
     std::vector<uint32_t> starts(G.rowStart.begin(), G.rowStart.end());
     std::vector<uint32_t> entries(std::max<size_t>(G.value.size(), 1), 0);
     for (size_t k = 0; k < G.value.size(); ++k) {
@@ -518,17 +531,19 @@ fg::BufferHandle RadiosityPasses::addVertexGather(fg::Graph& graph, fg::BufferHa
       },
       [this](const Gather& d, fg::PassContext& pc) {
         vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, vertexGather_.pipeline);
-        vk::DescriptorWrites()
-            .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.starts))
-            .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.entries))
-            .buffer(2, uniformB_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b))
-            .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
-            .push(ctx_, pc.cmd, vertexGather_);
-        gpu::GiPush push{};
-        push.counts = glm::uvec4(vertices_, 0, 0, 0);
-        push.scale = glm::vec4(vertexGatherScale_, 0, 0, 0);
-        pushConstants(pc.cmd, vertexGather_, push);
-        vkCmdDispatch(pc.cmd, groups(vertices_), 1, 1);
+        for (const Chunk& c : vertexChunks_) {
+          vk::DescriptorWrites()
+              .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.starts))
+              .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.entries), c.offset, c.range)
+              .buffer(2, uniformB_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b))
+              .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
+              .push(ctx_, pc.cmd, vertexGather_);
+          gpu::GiPush push{};
+          push.counts = glm::uvec4(c.rows, c.firstRow, c.firstWord, 0);
+          push.scale = glm::vec4(vertexGatherScale_, 0, 0, 0);
+          pushConstants(pc.cmd, vertexGather_, push);
+          vkCmdDispatch(pc.cmd, groups(c.rows), 1, 1);
+        }
       });
   return gather.out;
 }

@@ -138,6 +138,7 @@ class RadiosityPasses {
   // Vertex gather (bake.vertexGather): rows (uint per vertex + 1), entries (patch | count << 24),
   // B = B0 + rho H (uniform buffer where it fits).
   vk::Buffer vertexGatherStart_, vertexGatherEntries_, radiosity_;
+  std::vector<Chunk> vertexChunks_;  // rows per binding of the entries (firstWord: first entry)
   vk::Pipeline radiosityPipe_, vertexGather_;
   float vertexGatherScale_ = 0;
   bool uniformB_ = false;

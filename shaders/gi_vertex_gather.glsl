@@ -18,13 +18,15 @@ layout(set = 0, binding = 2, std140) uniform Radiosity { vec4 b[4096]; };  // 64
 #endif
 layout(set = 0, binding = 3, std430) writeonly buffer Indirect { vec4 indirect[]; };
 
-layout(push_constant) uniform Push { GiPush push; };  // counts.x = vertices, scale.x = 1 / rays
+// counts = (vertices of this dispatch, its first vertex, the first entry its binding holds, 0),
+// scale.x = 1 / rays. Rows larger than one binding come in chunks of whole rows.
+layout(push_constant) uniform Push { GiPush push; };
 
 void main() {
-  uint v = gl_GlobalInvocationID.x;
-  if (v >= push.counts.x) return;
+  if (gl_GlobalInvocationID.x >= push.counts.x) return;
+  uint v = push.counts.y + gl_GlobalInvocationID.x;
   vec3 sum = vec3(0);
-  for (uint k = rowStart[v]; k < rowStart[v + 1u]; ++k) {
+  for (uint k = rowStart[v] - push.counts.z; k < rowStart[v + 1u] - push.counts.z; ++k) {
     uint e = entries[k];
     sum += float(e >> 22) * b[e & 0x3fffffu].rgb;  // form_factors.h: kVertexGatherPatchBits
   }
