@@ -228,6 +228,20 @@ TEST_F(GiGpu, VertexGatherEqualsCpuReference) {
   EXPECT_GT(diff / sum, 0.01);
   EXPECT_LT(diff / sum, 0.5);
 
+  // After the other methods' H too (the vertex gather follows whichever pass wrote H).
+  for (passes::GiMethod method : {passes::GiMethod::Iterative, passes::GiMethod::Temporal}) {
+    passes::RendererSettings settings;
+    settings.gi.method = method;
+    passes::Renderer q(ctx(), render, settings, &b);
+    q.renderOffscreen(cornellFrame(render), {64, 64}, false);
+    const std::vector<glm::vec3> qb0 = q.radiosity()->readPrimary(), qh = q.radiosity()->readIrradiance();
+    q.indirectIrradiance().download(v.data(), v.size() * sizeof(glm::vec4));
+    EXPECT_LT(worstRelative(std::vector<glm::vec3>(v.begin(), v.end()),
+                            bake::referenceVertexGather(b.vertexGather, albedos(b), qb0, qh)),
+              1e-4)
+        << (method == passes::GiMethod::Iterative ? "iterative" : "temporal");
+  }
+
   bake::BakeParams bad = params;
   for (uint32_t rays : {8u, 1024u}) {
     bad.vertexGather.rays = rays;
