@@ -430,6 +430,14 @@ class Writer {
   uint64_t bytes_ = 0;
 };
 
+void putSparse(Writer& w, const SparseMatrix& m) {
+  w.put(m.rows);
+  w.put(m.cols);
+  w.putArray(m.rowStart);
+  w.putArray(m.column);
+  w.putArray(m.value);
+}
+
 void writePayload(Writer& w, const Bake& b) {
   const PatchSet& ps = b.patches;
   w.put(ps.patchSize);
@@ -458,12 +466,7 @@ void writePayload(Writer& w, const Bake& b) {
     for (float x : v.weight) w.put(x);
   }
 
-  const SparseMatrix& F = b.formFactors;
-  w.put(F.rows);
-  w.put(F.cols);
-  w.putArray(F.rowStart);
-  w.putArray(F.column);
-  w.putArray(F.value);
+  putSparse(w, b.formFactors);
   const FormFactorStats& st = b.formFactorStats;
   w.put(st.rowSumMin);
   w.put(st.rowSumMax);
@@ -495,12 +498,7 @@ void writePayload(Writer& w, const Bake& b) {
   const DenseRGB& D = compressed ? noDense : b.dense;
   w.put(D.n);
   for (const auto& c : D.channel) w.putArray(c);
-  const SparseMatrix& G = b.vertexGather;
-  w.put(G.rows);
-  w.put(G.cols);
-  w.putArray(G.rowStart);
-  w.putArray(G.column);
-  w.putArray(G.value);
+  putSparse(w, b.vertexGather);
 
   w.put<uint64_t>(b.stageSeconds.size());
   for (const auto& [name, seconds] : b.stageSeconds) {
@@ -629,6 +627,14 @@ class Reader {
   size_t pos_ = 0, end_ = 0;
 };
 
+void getSparse(Reader& r, SparseMatrix& m, const std::string& what) {
+  m.rows = r.get<uint32_t>();
+  m.cols = r.get<uint32_t>();
+  r.getArray(m.rowStart, (what + " row starts").c_str());
+  r.getArray(m.column, (what + " columns").c_str());
+  r.getArray(m.value, (what + " values").c_str());
+}
+
 void readPayload(Reader& r, Bake& b) {
   PatchSet& ps = b.patches;
   ps.patchSize = r.get<float>();
@@ -657,12 +663,7 @@ void readPayload(Reader& r, Bake& b) {
     for (float& x : v.weight) x = r.get<float>();
   }
 
-  SparseMatrix& F = b.formFactors;
-  F.rows = r.get<uint32_t>();
-  F.cols = r.get<uint32_t>();
-  r.getArray(F.rowStart, "form-factor row starts");
-  r.getArray(F.column, "form-factor columns");
-  r.getArray(F.value, "form-factor values");
+  getSparse(r, b.formFactors, "form-factor");
   FormFactorStats& st = b.formFactorStats;
   st.rowSumMin = r.get<double>();
   st.rowSumMax = r.get<double>();
@@ -689,12 +690,7 @@ void readPayload(Reader& r, Bake& b) {
   DenseRGB& D = b.dense;
   D.n = r.get<uint32_t>();
   for (auto& c : D.channel) r.getArray(c, "dense matrix");
-  SparseMatrix& G = b.vertexGather;
-  G.rows = r.get<uint32_t>();
-  G.cols = r.get<uint32_t>();
-  r.getArray(G.rowStart, "vertex-gather row starts");
-  r.getArray(G.column, "vertex-gather columns");
-  r.getArray(G.value, "vertex-gather values");
+  getSparse(r, b.vertexGather, "vertex-gather");
 
   b.stageSeconds.resize(r.count(kMinStageBytes, "stage times"));
   for (auto& [name, seconds] : b.stageSeconds) {
