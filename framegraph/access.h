@@ -23,6 +23,7 @@ enum class Access : uint8_t {
   StorageReadFragment,
   SampledCompute,
   SampledFragment,
+  TexelReadCompute,  // a buffer read as a uniform texel buffer in compute
   DepthRead,  // depth test without depth writes
   TransferSrc,
   // Writes: each write makes a new version of the resource.

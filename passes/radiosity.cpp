@@ -16,7 +16,6 @@
 #include "gi_temporal_prep_comp.spv.h"
 #include "gi_radiosity_comp.spv.h"
 #include "gi_vertex_gather_comp.spv.h"
-#include "gi_vertex_gather_wide_comp.spv.h"
 
 namespace bounce::passes {
 namespace {
@@ -31,8 +30,10 @@ constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
 uint32_t groups(uint32_t n) { return (n + kGroup - 1) / kGroup; }
 
 template <class T>
-vk::Buffer storage(const vk::Context& ctx, const std::vector<T>& data, const char* name) {
-  vk::Buffer b(ctx, std::max<VkDeviceSize>(data.size() * sizeof(T), 16), kStorage, vk::MemoryUse::DeviceLocal, name);
+vk::Buffer storage(const vk::Context& ctx, const std::vector<T>& data, const char* name,
+                   VkBufferUsageFlags extraUsage = 0) {
+  vk::Buffer b(ctx, std::max<VkDeviceSize>(data.size() * sizeof(T), 16), kStorage | extraUsage,
+               vk::MemoryUse::DeviceLocal, name);
   b.upload(data.data(), data.size() * sizeof(T));
   return b;
 }
@@ -265,18 +266,20 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         n_ > (1u << bake::kVertexGatherPatchBits))
       throw Error("radiosity: a vertex gather of " + std::to_string(rays) + " rays for " + std::to_string(n_) +
                   " patches does not fit its 22-bit patch and 10-bit count entries");
-    // Chunks of whole rows whose entries fit one binding (offsets aligned down).
-    const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 4);
+    // Chunks of whole rows whose entries fit one texel buffer view (offsets aligned down).
+    const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minTexelBufferOffsetAlignment, 4);
+    const VkDeviceSize maxView = std::min<VkDeviceSize>(VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 4,
+                                                        maxRange_);
     for (uint32_t v0 = 0; v0 < vertices_;) {
       const VkDeviceSize start = VkDeviceSize(G.rowStart[v0]) * 4 / align * align;
       uint32_t v1 = v0 + 1;
-      while (v1 < vertices_ && VkDeviceSize(G.rowStart[v1 + 1]) * 4 - start <= maxRange_) ++v1;
+      while (v1 < vertices_ && VkDeviceSize(G.rowStart[v1 + 1]) * 4 - start <= maxView) ++v1;
       Chunk c;
       c.firstRow = v0;
       c.rows = v1 - v0;
       c.offset = start;
       c.range = std::max<VkDeviceSize>(VkDeviceSize(G.rowStart[v1]) * 4 - start, 4);
-      if (c.range > maxRange_) throw Error("radiosity: one vertex-gather row exceeds the device's binding size");
+      if (c.range > maxView) throw Error("radiosity: one vertex-gather row exceeds the device's texel buffer size");
       c.firstWord = uint32_t(start / 4);
       vertexChunks_.push_back(c);
       v0 = v1;
@@ -288,26 +291,52 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       entries[k] = G.column[k] | (std::min(count, bake::kMaxVertexGatherRays) << bake::kVertexGatherPatchBits);
     }
     vertexGatherStart_ = storage(ctx, starts, "gi vertex gather rows");
-    vertexGatherEntries_ = storage(ctx, entries, "gi vertex gather entries");
+    vertexGatherEntries_ =
+        storage(ctx, entries, "gi vertex gather entries", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     vertexGatherScale_ = 1.0f / float(rays);
-    radiosity_ = patchVectorBuffer(ctx, padded_, uniformB_, "gi patch radiosity");
+    radiosity_ = vk::Buffer(ctx, VkDeviceSize(padded_) * 16, kStorage | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                            vk::MemoryUse::DeviceLocal, "gi patch radiosity");
+    {
+      std::vector<uint8_t> zeros(radiosity_.size, 0);
+      radiosity_.upload(zeros.data(), zeros.size());
+    }
+    const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
+    if (padded_ > lim.maxTexelBufferElements)
+      throw Error("radiosity: " + std::to_string(padded_) + " patches exceed the device's texel buffer size (" +
+                  std::to_string(lim.maxTexelBufferElements) + " elements)");
+    auto view = [&](VkBuffer buffer, VkFormat format, VkDeviceSize offset, VkDeviceSize range) {
+      VkBufferViewCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+      ci.buffer = buffer;
+      ci.format = format;
+      ci.offset = offset;
+      ci.range = range;
+      VkBufferView v = VK_NULL_HANDLE;
+      if (vkCreateBufferView(ctx.device(), &ci, nullptr, &v) != VK_SUCCESS)
+        throw Error("radiosity: cannot create a texel buffer view for the vertex gather");
+      bufferViews_.push_back(v);
+      return v;
+    };
+    radiosityView_ = view(radiosity_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, radiosity_.size);
+    for (const Chunk& c : vertexChunks_)
+      entryViews_.push_back(view(vertexGatherEntries_.buffer, VK_FORMAT_R32_UINT, c.offset,
+                                 std::min<VkDeviceSize>(c.range, vertexGatherEntries_.size - c.offset)));
     radiosityPipe_ = vk::createComputePipeline(
         ctx, spv_gi_radiosity_comp,
         computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                          VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
         sizeof(gpu::GiPush), "gi radiosity");
     vertexGather_ = vk::createComputePipeline(
-        ctx,
-        uniformB_ ? std::span<const uint32_t>(spv_gi_vertex_gather_comp)
-                  : std::span<const uint32_t>(spv_gi_vertex_gather_wide_comp),
-        computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                         uniformB_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+        ctx, spv_gi_vertex_gather_comp,
+        computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
         sizeof(gpu::GiPush), "gi vertex gather");
   }
 }
 
-RadiosityPasses::~RadiosityPasses() { vkDestroySampler(ctx_.device(), shadowSampler_, nullptr); }
+RadiosityPasses::~RadiosityPasses() {
+  vkDestroySampler(ctx_.device(), shadowSampler_, nullptr);
+  for (VkBufferView v : bufferViews_) vkDestroyBufferView(ctx_.device(), v, nullptr);
+}
 
 std::vector<RadiosityPasses::Chunk> RadiosityPasses::rowChunks(uint32_t rowBytes) const {
   // Rows per binding: a multiple of 64 (offsets stay 256-byte aligned: rows are padded to 64).
@@ -525,17 +554,19 @@ fg::BufferHandle RadiosityPasses::addVertexGather(fg::Graph& graph, fg::BufferHa
       "gi vertex gather",
       [&](fg::PassBuilder& b, Gather& d) {
         d.starts = b.read(starts, fg::Access::StorageReadCompute);
-        d.entries = b.read(entries, fg::Access::StorageReadCompute);
-        d.b = b.read(rad.out, uniformB_ ? fg::Access::UniformBuffer : fg::Access::StorageReadCompute);
+        d.entries = b.read(entries, fg::Access::TexelReadCompute);
+        d.b = b.read(rad.out, fg::Access::TexelReadCompute);
         d.out = b.write(vertexIndirect, fg::Access::StorageWriteCompute);
       },
       [this](const Gather& d, fg::PassContext& pc) {
         vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, vertexGather_.pipeline);
-        for (const Chunk& c : vertexChunks_) {
+        for (size_t i = 0; i < vertexChunks_.size(); ++i) {
+          const Chunk& c = vertexChunks_[i];
+          // The entries and B through texel buffer views: the same buffers as d.entries, d.b.
           vk::DescriptorWrites()
               .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.starts))
-              .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.entries), c.offset, c.range)
-              .buffer(2, uniformB_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b))
+              .texelBuffer(1, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, entryViews_[i])
+              .texelBuffer(2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, radiosityView_)
               .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
               .push(ctx_, pc.cmd, vertexGather_);
           gpu::GiPush push{};

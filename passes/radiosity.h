@@ -135,13 +135,16 @@ class RadiosityPasses {
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;
   std::unique_ptr<TemporalGather> temporal_;
-  // Vertex gather (bake.vertexGather): rows (uint per vertex + 1), entries (patch | count << 24),
+  // Vertex gather (bake.vertexGather): rows (uint per vertex + 1), entries (patch | count << 22),
   // B = B0 + rho H (uniform buffer where it fits).
   vk::Buffer vertexGatherStart_, vertexGatherEntries_, radiosity_;
-  std::vector<Chunk> vertexChunks_;  // rows per binding of the entries (firstWord: first entry)
+  std::vector<Chunk> vertexChunks_;  // rows per view of the entries (firstWord: first entry)
+  // Texel buffer views: the gather reads entries and B through them (on lavapipe a texel fetch
+  // at differing addresses is a vectorised gather, a storage-buffer load a loop over lanes).
+  std::vector<VkBufferView> bufferViews_, entryViews_;
+  VkBufferView radiosityView_ = VK_NULL_HANDLE;
   vk::Pipeline radiosityPipe_, vertexGather_;
   float vertexGatherScale_ = 0;
-  bool uniformB_ = false;
 };
 
 }  // namespace bounce::passes

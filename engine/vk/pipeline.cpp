@@ -178,6 +178,11 @@ DescriptorWrites& DescriptorWrites::image(uint32_t binding, VkDescriptorType typ
   return *this;
 }
 
+DescriptorWrites& DescriptorWrites::texelBuffer(uint32_t binding, VkDescriptorType type, VkBufferView view) {
+  add(binding, type).texel = view;
+  return *this;
+}
+
 void DescriptorWrites::push(const Context& ctx, VkCommandBuffer cmd, const Pipeline& pipeline) {
   // Pointers are set only now, when the entries no longer move.
   std::vector<VkWriteDescriptorSet> writes;
@@ -187,7 +192,10 @@ void DescriptorWrites::push(const Context& ctx, VkCommandBuffer cmd, const Pipel
                          e.write.descriptorType == VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE ||
                          e.write.descriptorType == VK_DESCRIPTOR_TYPE_STORAGE_IMAGE ||
                          e.write.descriptorType == VK_DESCRIPTOR_TYPE_SAMPLER;
+    const bool isTexel = e.write.descriptorType == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER ||
+                         e.write.descriptorType == VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
     if (isImage) e.write.pImageInfo = &e.image;
+    else if (isTexel) e.write.pTexelBufferView = &e.texel;
     else e.write.pBufferInfo = &e.buffer;
     writes.push_back(e.write);
   }

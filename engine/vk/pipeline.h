@@ -71,6 +71,8 @@ class DescriptorWrites {
                            VkDeviceSize offset = 0, VkDeviceSize range = VK_WHOLE_SIZE);
   DescriptorWrites& image(uint32_t binding, VkDescriptorType type, VkImageView view,
                           VkImageLayout layout, VkSampler sampler = VK_NULL_HANDLE);
+  // A uniform or storage texel buffer.
+  DescriptorWrites& texelBuffer(uint32_t binding, VkDescriptorType type, VkBufferView view);
   void push(const Context& ctx, VkCommandBuffer cmd, const Pipeline& pipeline);
 
  private:
@@ -78,6 +80,7 @@ class DescriptorWrites {
     VkWriteDescriptorSet write;
     VkDescriptorBufferInfo buffer;
     VkDescriptorImageInfo image;
+    VkBufferView texel;
   };
   Entry& add(uint32_t binding, VkDescriptorType type);
   std::vector<Entry> entries_;

@@ -88,6 +88,22 @@ TEST(FramegraphBarriers, ConsecutiveReadsMergeAndTheNextWriteWaitsForAll) {
   EXPECT_EQ(war[0].dstAccess, VK_ACCESS_2_TRANSFER_WRITE_BIT);
 }
 
+// A storage write read back as a uniform texel buffer (the vertex gather's B): the reader
+// waits with the sampled-read access synchronization validation asks for.
+TEST(FramegraphBarriers, TexelBufferReadWaitsAsASampledRead) {
+  fg::Graph g;
+  fg::BufferHandle buf = g.importBuffer("data", VK_NULL_HANDLE, kBuffer);
+  fg::BufferHandle v1;
+  g.addPass("write", [&](fg::PassBuilder& b) { v1 = b.write(buf, Access::StorageWriteCompute); }, noop);
+  g.addPass("texel", [&](fg::PassBuilder& b) { b.read(v1, Access::TexelReadCompute); b.sideEffect(); }, noop);
+  fg::CompiledGraph plan = g.compile();
+  auto raw = barriersOn(plan, "texel", "data");
+  ASSERT_EQ(raw.size(), 1u);
+  EXPECT_EQ(raw[0].srcAccess, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+  EXPECT_EQ(raw[0].dstStage, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT);
+  EXPECT_EQ(raw[0].dstAccess, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+}
+
 TEST(FramegraphBarriers, WriteAfterWrite) {
   fg::Graph g;
   fg::BufferHandle buf = g.importBuffer("data", VK_NULL_HANDLE, kBuffer);
