@@ -170,10 +170,17 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       uniformX_ = columns.size() / 4 <= kGatherUniformX &&
                   ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
       const VkDeviceSize xBytes = uniformX_ ? kGatherUniformX * 16 : VkDeviceSize(columns.size()) * 4;
-      scaled_ = vk::Buffer(ctx, xBytes, kStorage | (uniformX_ ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : 0),
+      scaled_ = vk::Buffer(ctx, xBytes,
+                           kStorage | (uniformX_ ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT
+                                                 : VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT),
                            vk::MemoryUse::DeviceLocal, "gi scaled primary radiosity");
       std::vector<uint8_t> zeros(xBytes, 0);
       scaled_.upload(zeros.data(), xBytes);
+      if (!uniformX_) {
+        if (xBytes / 16 > ctx.properties().limits.maxTexelBufferElements)
+          throw Error("radiosity: " + std::to_string(xBytes / 16) + " patches exceed the device's texel buffer size");
+        scaledView_ = texelView(ctx, scaled_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, xBytes);
+      }
       rowsForB0 = std::max(rowsForB0, m.blockRows * m.blockSize);
       // Chunks of whole block rows whose data fits one binding (offset aligned down).
       const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 16);
@@ -197,7 +204,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
           ctx, uniformX_ ? std::span<const uint32_t>(spv_gi_gather_comp) : std::span<const uint32_t>(spv_gi_gather_wide_comp),
           computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                           uniformX_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           uniformX_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
           sizeof(gpu::GiPush), "gi gather");
     } else {
@@ -305,16 +312,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       throw Error("radiosity: " + std::to_string(padded_) + " patches exceed the device's texel buffer size (" +
                   std::to_string(lim.maxTexelBufferElements) + " elements)");
     auto view = [&](VkBuffer buffer, VkFormat format, VkDeviceSize offset, VkDeviceSize range) {
-      VkBufferViewCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
-      ci.buffer = buffer;
-      ci.format = format;
-      ci.offset = offset;
-      ci.range = range;
-      VkBufferView v = VK_NULL_HANDLE;
-      if (vkCreateBufferView(ctx.device(), &ci, nullptr, &v) != VK_SUCCESS)
-        throw Error("radiosity: cannot create a texel buffer view for the vertex gather");
-      bufferViews_.push_back(v);
-      return v;
+      return texelView(ctx, buffer, format, offset, range);
     };
     radiosityView_ = view(radiosity_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, radiosity_.size);
     for (const Chunk& c : vertexChunks_)
@@ -331,6 +329,20 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
                          VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
         sizeof(gpu::GiPush), "gi vertex gather");
   }
+}
+
+VkBufferView RadiosityPasses::texelView(const vk::Context& ctx, VkBuffer buffer, VkFormat format, VkDeviceSize offset,
+                                        VkDeviceSize range) {
+  VkBufferViewCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  ci.buffer = buffer;
+  ci.format = format;
+  ci.offset = offset;
+  ci.range = range;
+  VkBufferView v = VK_NULL_HANDLE;
+  if (vkCreateBufferView(ctx.device(), &ci, nullptr, &v) != VK_SUCCESS)
+    throw Error("radiosity: cannot create a texel buffer view");
+  bufferViews_.push_back(v);
+  return v;
 }
 
 RadiosityPasses::~RadiosityPasses() {
@@ -481,7 +493,9 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle x, fg::Buffer
       "gi gather",
       [&](fg::PassBuilder& b, Gather& d) {
         for (int c = 0; c < 3; ++c) d.m[c] = b.read(m[c], fg::Access::StorageReadCompute);
-        d.x = b.read(x, uniformX_ ? fg::Access::UniformBuffer : fg::Access::StorageReadCompute);
+        d.x = b.read(x, !compressed_ ? fg::Access::StorageReadCompute
+                        : uniformX_  ? fg::Access::UniformBuffer
+                                     : fg::Access::TexelReadCompute);
         if (compressed_) d.colour = b.read(colour, fg::Access::StorageReadCompute);
         d.h = b.write(h, fg::Access::StorageWriteCompute);
       },
@@ -499,8 +513,10 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle x, fg::Buffer
             for (uint32_t k = 0; k < 3; ++k)
               w.buffer(k, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[k]), c.offset, c.range);
           }
-          w.buffer(3, uniformX_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.x))
-              .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+          if (!compressed_) w.buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.x));
+          else if (uniformX_) w.buffer(3, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, pc.buffer(d.x));
+          else w.texelBuffer(3, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, scaledView_);  // d.x's buffer
+          w.buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
               .push(ctx_, pc.cmd, p);
           gpu::GiPush push{};
           push.counts = compressed_ ? glm::uvec4(n_, blockSize_, c.firstRow, c.firstWord)

@@ -143,6 +143,10 @@ class RadiosityPasses {
   // at differing addresses is a vectorised gather, a storage-buffer load a loop over lanes).
   std::vector<VkBufferView> bufferViews_, entryViews_;
   VkBufferView radiosityView_ = VK_NULL_HANDLE;
+  VkBufferView scaledView_ = VK_NULL_HANDLE;  // the wide gather's x (over scaled_)
+  // A view kept in bufferViews_ (destroyed with this object).
+  VkBufferView texelView(const vk::Context& ctx, VkBuffer buffer, VkFormat format, VkDeviceSize offset,
+                         VkDeviceSize range);
   vk::Pipeline radiosityPipe_, vertexGather_;
   float vertexGatherScale_ = 0;
 };

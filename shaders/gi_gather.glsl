@@ -1,6 +1,7 @@
 // Body of the multi-bounce gather over the block-compressed transport matrix (format:
 // engine/bake/compression.h): H = T B0. gi_gather.comp reads x from a uniform buffer (up to
-// 4096 patches), gi_gather_wide.comp (BOUNCE_GATHER_X_STORAGE) from a storage buffer.
+// 4096 patches), gi_gather_wide.comp (BOUNCE_GATHER_X_TEXEL) through a uniform texel buffer
+// (on lavapipe both are vectorised gathers; a storage buffer would be a loop over the lanes).
 // A dispatch covers the block rows from first row counts.z on and sees the block data from
 // uvec4 counts.w on (bindings are limited to 128 MiB on some devices, so large matrices come in
 // chunks).
@@ -22,10 +23,12 @@ layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]
 // a block starts on 16 bytes and a 16-wide row is one uvec4 (passes/radiosity.cpp lays it out).
 layout(set = 0, binding = 2, std430) readonly buffer Data { uvec4 blockData[]; };
 // x = B0 * column colour factors (written by gi inject), padded to whole blocks.
-#ifdef BOUNCE_GATHER_X_STORAGE
-layout(set = 0, binding = 3, std430) readonly buffer Scaled { vec4 x[]; };
+#ifdef BOUNCE_GATHER_X_TEXEL
+layout(set = 0, binding = 3) uniform samplerBuffer xTexel;  // RGBA32F
+#define X(i) texelFetch(xTexel, int(i))
 #else
 layout(set = 0, binding = 3, std140) uniform Scaled { vec4 x[4096]; };  // 64 KiB bound
+#define X(i) x[i]
 #endif
 layout(set = 0, binding = 4, std430) writeonly buffer Irradiance { vec4 h[]; };
 layout(set = 0, binding = 5, std430) readonly buffer RowColour { vec4 rowColour[]; };
@@ -60,7 +63,7 @@ void gatherRows(uint B) {
     }
     for (uint w = 0u; w < B / 4u; ++w) {
       uint col = col0 + 4u * w;
-      vec3 x0 = x[col].rgb, x1 = x[col + 1u].rgb, x2 = x[col + 2u].rgb, x3 = x[col + 3u].rgb;
+      vec3 x0 = X(col).rgb, x1 = X(col + 1u).rgb, x2 = X(col + 2u).rgb, x3 = X(col + 3u).rgb;
       for (uint r = 0u; r < kGatherRows; ++r) {
         uint inBlock = sub + r * stride;
         uint word = B == 16u ? w : (inBlock & 1u) * 2u + w;  // B = 8: stride 1, inBlock = r
