@@ -38,9 +38,9 @@ vk::Buffer storage(const vk::Context& ctx, const std::vector<T>& data, const cha
   return b;
 }
 
-vk::Buffer zeroed(const vk::Context& ctx, VkDeviceSize bytes, const char* name) {
+vk::Buffer zeroed(const vk::Context& ctx, VkDeviceSize bytes, const char* name, VkBufferUsageFlags extraUsage = 0) {
   std::vector<uint8_t> zeros(bytes, 0);
-  return storage(ctx, zeros, name);
+  return storage(ctx, zeros, name, extraUsage);
 }
 
 std::vector<vk::Binding> computeBindings(std::initializer_list<VkDescriptorType> types) {
@@ -56,15 +56,13 @@ void pushConstants(VkCommandBuffer cmd, const vk::Pipeline& p, const gpu::GiPush
 
 // A zeroed vec4-per-patch buffer that a shader reads as a uniform buffer (all 64 KiB of its
 // array bound: on lavapipe a uniform load at differing addresses is a gather, a storage load
-// a loop over the SIMD lanes) where `rows` fit, else as a storage buffer; `uniform` says which.
-vk::Buffer patchVectorBuffer(const vk::Context& ctx, uint32_t rows, bool& uniform, const char* name) {
+// a loop over the SIMD lanes) where `rows` fit, else as a storage buffer (plus `otherwise`,
+// e.g. texel-buffer use); `uniform` says which.
+vk::Buffer patchVectorBuffer(const vk::Context& ctx, uint32_t rows, bool& uniform, const char* name,
+                             VkBufferUsageFlags otherwise = 0) {
   uniform = rows <= kGatherUniformX && ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
   const VkDeviceSize bytes = uniform ? kGatherUniformX * 16 : VkDeviceSize(rows) * 16;
-  vk::Buffer b(ctx, bytes, kStorage | (uniform ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : 0), vk::MemoryUse::DeviceLocal,
-               name);
-  std::vector<uint8_t> zeros(bytes, 0);
-  b.upload(zeros.data(), bytes);
-  return b;
+  return zeroed(ctx, bytes, name, uniform ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : otherwise);
 }
 
 std::vector<glm::vec3> readVec4(const vk::Buffer& b, uint32_t n) {
@@ -166,20 +164,14 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       std::vector<float> columns(size_t(std::max(padded_, m.blockRows * m.blockSize)) * 4, 0.0f);
       std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
       columnColour_ = storage(ctx, columns, "gi matrix column colours");
-      // x for the gather: a uniform buffer (all 64 KiB of the shader's array bound) where it fits.
-      uniformX_ = columns.size() / 4 <= kGatherUniformX &&
-                  ctx.properties().limits.maxUniformBufferRange >= kGatherUniformX * 16;
-      const VkDeviceSize xBytes = uniformX_ ? kGatherUniformX * 16 : VkDeviceSize(columns.size()) * 4;
-      scaled_ = vk::Buffer(ctx, xBytes,
-                           kStorage | (uniformX_ ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT
-                                                 : VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT),
-                           vk::MemoryUse::DeviceLocal, "gi scaled primary radiosity");
-      std::vector<uint8_t> zeros(xBytes, 0);
-      scaled_.upload(zeros.data(), xBytes);
+      // x for the gather: a uniform buffer where it fits, else read through a texel buffer.
+      const uint32_t xRows = uint32_t(columns.size() / 4);
+      scaled_ = patchVectorBuffer(ctx, xRows, uniformX_, "gi scaled primary radiosity",
+                                  VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
       if (!uniformX_) {
-        if (xBytes / 16 > ctx.properties().limits.maxTexelBufferElements)
-          throw Error("radiosity: " + std::to_string(xBytes / 16) + " patches exceed the device's texel buffer size");
-        scaledView_ = texelView(ctx, scaled_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, xBytes);
+        if (xRows > ctx.properties().limits.maxTexelBufferElements)
+          throw Error("radiosity: " + std::to_string(xRows) + " patches exceed the device's texel buffer size");
+        scaledView_ = texelView(ctx, scaled_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, scaled_.size);
       }
       rowsForB0 = std::max(rowsForB0, m.blockRows * m.blockSize);
       // Chunks of whole block rows whose data fits one binding (offset aligned down).
@@ -301,23 +293,15 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     vertexGatherEntries_ =
         storage(ctx, entries, "gi vertex gather entries", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     vertexGatherScale_ = 1.0f / float(rays);
-    radiosity_ = vk::Buffer(ctx, VkDeviceSize(padded_) * 16, kStorage | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
-                            vk::MemoryUse::DeviceLocal, "gi patch radiosity");
-    {
-      std::vector<uint8_t> zeros(radiosity_.size, 0);
-      radiosity_.upload(zeros.data(), zeros.size());
-    }
     const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
     if (padded_ > lim.maxTexelBufferElements)
       throw Error("radiosity: " + std::to_string(padded_) + " patches exceed the device's texel buffer size (" +
                   std::to_string(lim.maxTexelBufferElements) + " elements)");
-    auto view = [&](VkBuffer buffer, VkFormat format, VkDeviceSize offset, VkDeviceSize range) {
-      return texelView(ctx, buffer, format, offset, range);
-    };
-    radiosityView_ = view(radiosity_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, radiosity_.size);
+    radiosity_ = zeroed(ctx, VkDeviceSize(padded_) * 16, "gi patch radiosity", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    radiosityView_ = texelView(ctx, radiosity_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, radiosity_.size);
     for (const Chunk& c : vertexChunks_)
-      entryViews_.push_back(view(vertexGatherEntries_.buffer, VK_FORMAT_R32_UINT, c.offset,
-                                 std::min<VkDeviceSize>(c.range, vertexGatherEntries_.size - c.offset)));
+      entryViews_.push_back(texelView(ctx, vertexGatherEntries_.buffer, VK_FORMAT_R32_UINT, c.offset,
+                                      std::min<VkDeviceSize>(c.range, vertexGatherEntries_.size - c.offset)));
     radiosityPipe_ = vk::createComputePipeline(
         ctx, spv_gi_radiosity_comp,
         computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,

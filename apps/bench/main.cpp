@@ -530,8 +530,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             bar.finish();
             passes::Renderer rv(ctx, render, {}, &b);
             const Timing tv = measure(rv, s.frame, s.extent, o.frames);
-            json vrec = rec;
-            for (const char* k : {"ssim", "ssim_indirect", "images", "pareto"}) vrec.erase(k);
+            json vrec = rec;  // its timing, bytes and accuracy fields are replaced below
             vrec["params"]["vertex_gather_rays"] = vg;
             vrec.update(timingJson(tv));
             vrec["gi_bytes"] = rv.radiosity()->bytes();

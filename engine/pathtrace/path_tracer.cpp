@@ -25,6 +25,15 @@ namespace {
 constexpr float kPi = 3.14159265358979323846f;
 constexpr uint32_t kTile = 16;  // pixels per tile side: one TBB task
 
+// Denormals flushed to zero (FTZ | DAZ) on this thread while it lives: Embree's advice.
+struct FlushDenormals {
+#ifdef BOUNCE_HAVE_MXCSR
+  unsigned saved = _mm_getcsr();
+  FlushDenormals() { _mm_setcsr(saved | 0x8040); }
+  ~FlushDenormals() { _mm_setcsr(saved); }
+#endif
+};
+
 // --- random numbers ----------------------------------------------------------------------
 // SplitMix64's finaliser: a bijective 64-bit mix, good enough to key independent streams.
 inline uint64_t mix64(uint64_t z) {
@@ -671,10 +680,7 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
     std::atomic<bool> aborted{false};
     arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles, 1), [&](const tbb::blocked_range<size_t>& range) {
-#ifdef BOUNCE_HAVE_MXCSR
-        const unsigned csr = _mm_getcsr();
-        _mm_setcsr(csr | 0x8040);  // flush denormals to zero (FTZ | DAZ): Embree's advice
-#endif
+        const FlushDenormals ftz;
         Counters c;
         thread_local Tracer::Scratch sc;
         for (size_t tile = range.begin(); tile != range.end(); ++tile) {
@@ -728,9 +734,6 @@ PathTraceResult PathTracer::render(const camera::CameraPose& camera, const std::
         }
         rays += c.rays;
         dropped += c.dropped;
-#ifdef BOUNCE_HAVE_MXCSR
-        _mm_setcsr(csr);
-#endif
       });
     });
     if (aborted) break;  // a partial pass is dropped: every pixel keeps the same sample count
@@ -814,10 +817,7 @@ PathTracer::IrradianceResult PathTracer::irradiance(const std::vector<Irradiance
     std::atomic<bool> aborted{false};
     arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<size_t>(c0, c1, 1), [&](const tbb::blocked_range<size_t>& range) {
-#ifdef BOUNCE_HAVE_MXCSR
-        const unsigned csr = _mm_getcsr();
-        _mm_setcsr(csr | 0x8040);
-#endif
+        const FlushDenormals ftz;
         Counters c;
         thread_local Tracer::Scratch sc;
         for (size_t chunk = range.begin(); chunk != range.end(); ++chunk) {
@@ -876,9 +876,6 @@ PathTracer::IrradianceResult PathTracer::irradiance(const std::vector<Irradiance
             result.indirect[q] = glm::vec3(ind / double(samples));
           }
         }
-#ifdef BOUNCE_HAVE_MXCSR
-        _mm_setcsr(csr);
-#endif
       });
     });
     if (aborted) result.cancelled = true;

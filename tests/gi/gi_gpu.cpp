@@ -12,6 +12,7 @@
 #include "engine/bake/bake.h"
 #include "engine/bake/reference.h"
 #include "engine/error.h"
+#include "engine/pathtrace/path_tracer.h"
 #include "passes/renderer.h"
 #include "tests/support/direct_reference.h"
 #include "tests/support/vulkan_test.h"
@@ -194,6 +195,39 @@ TEST_F(GiGpu, SpreadBlendsPatchIrradianceIntoVertices) {
     worst = std::max(worst, l1(glm::dvec3(glm::vec3(v[i])) - e) / std::max(l1(e), 1e-6));
   }
   EXPECT_LT(worst, 1e-5);
+}
+
+// The whole bake against ground truth: each patch's H (the GPU gather of the compressed
+// infinite-bounce matrix) against the path tracer's indirect irradiance averaged over the
+// patch's injection samples (PathTracer::irradiance, exact shadows, 128 paths per sample). The
+// same scene's images score SSIM 0.97; here the patches themselves must agree: in total within
+// 5 % (measured 0.972 on this 400-patch bake) and patch by patch within 12 % on average by
+// area (measured 5.2 %, partly the path tracer's noise).
+TEST_F(GiGpu, PatchIrradianceMatchesThePathTracer) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  const passes::FrameParams frame = cornellFrame(b.render);
+  r.renderOffscreen(frame, {32, 32}, false);
+  const std::vector<glm::vec3> h = r.radiosity()->readIrradiance();
+  const bake::PatchSet& ps = b.bake.patches;
+  std::vector<pathtrace::PathTracer::IrradianceQuery> q;
+  for (const bake::PatchSample& s : ps.samples) q.push_back({s.position, s.normal});
+  const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
+  const pathtrace::PathTracer pt(source);
+  const auto truth = pt.irradiance(q, frame.lights, 128, pathtrace::PathTraceSettings{});
+  auto lum = [](glm::dvec3 c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; };
+  double ours = 0, ref = 0, err = 0;
+  for (size_t i = 0; i < ps.size(); ++i) {
+    glm::dvec3 t(0);
+    for (uint32_t k = 0; k < ps.samplesPerPatch; ++k) t += glm::dvec3(truth.indirect[i * ps.samplesPerPatch + k]);
+    const double a = ps.patches[i].area, e = lum(t / double(ps.samplesPerPatch));
+    ours += a * lum(glm::dvec3(h[i]));
+    ref += a * e;
+    err += a * std::abs(lum(glm::dvec3(h[i])) - e);
+  }
+  ASSERT_GT(ref, 0.0);
+  EXPECT_NEAR(ours / ref, 1.0, 0.05);
+  EXPECT_LT(err / ref, 0.12);
 }
 
 // The vertex gather (a bake with per-vertex rows) against its double-precision reference from
