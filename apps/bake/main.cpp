@@ -71,8 +71,9 @@ void printSummary(const bake::Bake& b, const scene::Scene& source) {
               compressed ? bake::compressionName(b.params.compression).c_str() : "uncompressed", mib(stored).c_str(),
               (unsigned long long)stored, stored ? double(dense) / double(stored) : 0.0);
   if (compressed)
-    std::printf("blocks        %llu of %llu stored (%ux%u)\n", (unsigned long long)b.matrix.blockCount(),
-                (unsigned long long)b.matrix.blockRows * b.matrix.blockRows, b.matrix.blockSize, b.matrix.blockSize);
+    std::printf("blocks        %llu of %llu stored (%ux%u, drop budget %g)\n", (unsigned long long)b.matrix.blockCount(),
+                (unsigned long long)b.matrix.blockRows * b.matrix.blockRows, b.matrix.blockSize, b.matrix.blockSize,
+                double(b.params.dropBudget));
   std::printf("stages       ");
   double total = 0;
   for (const auto& [stage, seconds] : b.stageSeconds) {

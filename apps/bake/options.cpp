@@ -23,6 +23,8 @@ usage: bake [options]
                        none; the vertices blend the patches' irradiance)
   --bounces K|inf      bounces in the matrix, 1..16 or inf (default inf)
   --compression C      block16 (default), block8 or none (dense fp32)
+  --drop-budget F      largest share of a patch's light that dropped near-empty blocks may
+                       carry, 0..0.05 (default 0: every block is kept; see README)
   --seed N             random seed of the form-factor rays (default 1)
   --jobs N             threads, 1..1024 (default: all cores)
   --out FILE           bake file (default: bake/<scene file name>.bounce-bake)
@@ -46,6 +48,7 @@ bake::BakeParams Options::params() const {
   p.vertexGather.seed = seed;
   p.bounces = bounces;
   p.compression = compression;
+  p.dropBudget = dropBudget;
   return p;
 }
 
@@ -81,7 +84,8 @@ Options parseOptions(const std::vector<std::string>& args) {
       else if (v == "block8") o.compression = bake::Compression::Block8;
       else if (v == "block16") o.compression = bake::Compression::Block16;
       else throw Error("--compression " + v + ": use block16, block8 or none");
-    } else if (a == "--seed") o.seed = number<uint32_t>(a, value(), 0, 0xffffffffu);
+    } else if (a == "--drop-budget") o.dropBudget = cli::dropBudget(a, value());
+    else if (a == "--seed") o.seed = number<uint32_t>(a, value(), 0, 0xffffffffu);
     else if (a == "--jobs") o.jobs = number<unsigned>(a, value(), 1, 1024);
     else if (a == "--out") {
       o.out = value();

@@ -19,6 +19,7 @@ struct Options {
   uint32_t samples = bake::PatchOptions{}.samplesPerPatch;
   int bounces = bake::kInfiniteBounces;
   bake::Compression compression = bake::Compression::Block16;
+  float dropBudget = bake::BakeParams{}.dropBudget;
   uint32_t seed = bake::FormFactorOptions{}.seed;
   unsigned jobs = 0;            // 0: all cores
   std::filesystem::path out;    // empty: bake/<scene file stem>.bounce-bake

@@ -348,6 +348,16 @@ void sweepTemporal(const vk::Context& ctx, SceneRun& s, const scene::Scene& rend
     }
 }
 
+// The gather passes of a record alone, ms per frame: gi gather (multi-bounce), gi bounce 1..K
+// (iterative) or gi temporal prep + gi temporal; inject and spread are the same for every method.
+double gatherPassMs(const json& rec) {
+  double ms = 0;
+  for (const auto& [pass, v] : rec["pass_ms"].items())
+    if (pass.rfind("gi gather", 0) == 0 || pass.rfind("gi bounce", 0) == 0 || pass.rfind("gi temporal", 0) == 0)
+      ms += v.get<double>();
+  return ms;
+}
+
 void sweepScene(const vk::Context& ctx, const Options& o, const std::string& name, json& out,
                 cli::ProgressBar& bar, const bake::Progress& progress) {
   const std::filesystem::path path = scenePath(name);
@@ -444,9 +454,9 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       });
       bake::CompressedMatrix temporalMatrix;
       std::vector<glm::vec3> temporalExact;
-      std::map<int, double> mbMs, iterMs;
+      std::map<int, double> mbMs, iterMs, mbGatherMs, iterGatherMs;  // GI passes; gather passes alone
       double temporalMs = 0, temporalGatherMs = 0, temporalGatherRatio = 0;
-      double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0;
+      double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0, errMeanLit = 0;
       for (int K : o.bounces) {
         if (g_interrupted) throw bake::Cancelled();
         bake::TransportStats ts;
@@ -458,13 +468,21 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
         if (forTemporal && std::find(compressions.begin(), compressions.end(), bake::Compression::Block16) ==
                                compressions.end())
           compressions.push_back(bake::Compression::Block16);  // measured, even if not asked for
-        for (bake::Compression c : compressions) {
+        std::vector<std::pair<bake::Compression, float>> formats;  // (compression, drop budget)
+        for (bake::Compression c : compressions)
+          if (c == bake::Compression::None) formats.emplace_back(c, 0.0f);
+          else for (float d : o.dropBudgets) formats.emplace_back(c, d);
+        for (const auto& [c, dropBudget] : formats) {
+          // The first drop budget's records feed the summaries, the temporal method and the
+          // vertex gather.
+          const bool first = c == bake::Compression::None || dropBudget == o.dropBudgets.front();
           b.params.bounces = K;
           b.params.compression = c;
+          b.params.dropBudget = dropBudget;
           double compressSeconds = 0;
           if (c != bake::Compression::None) {
             t0 = seconds();
-            b.matrix = bake::compressMatrix(T[0], c == bake::Compression::Block8 ? 8 : 16, o.jobs);
+            b.matrix = bake::compressMatrix(T[0], c == bake::Compression::Block8 ? 8 : 16, o.jobs, dropBudget);
             compressSeconds = seconds() - t0;
             b.dense = {};
           } else {
@@ -487,6 +505,9 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
           rec["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}, {"transport", ts.seconds}};
           rec["matrix_bytes_dense_rgb_fp32"] = T[0].bytes();
           if (c != bake::Compression::None) {
+            rec["params"]["drop_budget"] = dropBudget;
+            rec["matrix_blocks"] = b.matrix.blockCount();
+            rec["matrix_blocks_full"] = uint64_t(b.matrix.blockRows) * b.matrix.blockRows;
             rec["bake_s"]["compression"] = compressSeconds;
             std::mt19937 rng(7);
             std::uniform_real_distribution<float> u(0.0f, 1.0f);
@@ -496,28 +517,38 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             rec["rel_error_mean"] = e.mean;
             rec["rel_error_max"] = e.max;
             rec["rel_error_energy"] = e.energy;  // sum |error| / sum |exact| over patches
+            rec["rel_error_mean_lit"] = e.meanLit;  // patches with at least 1 % of the mean light
+            rec["rel_error_lit_share"] = e.litShare;
+            // The same per input: the scene's B0 (sunlight leaves many patches dark) and random.
+            const bake::CompressionError es = bake::measureCompressionError(b.matrix, T[0], {b0});
+            const bake::CompressionError er = bake::measureCompressionError(b.matrix, T[0], {random});
+            rec["rel_error_scene"] = {{"mean", es.mean}, {"max", es.max}, {"energy", es.energy}, {"mean_lit", es.meanLit}};
+            rec["rel_error_random"] = {{"mean", er.mean}, {"max", er.max}, {"energy", er.energy}, {"mean_lit", er.meanLit}};
             rec["matrix_bytes"] = b.matrix.bytes();
-            if (K == bake::kInfiniteBounces && c == bake::Compression::Block16) {
+            if (K == bake::kInfiniteBounces && c == bake::Compression::Block16 && first) {
               denseBytes = double(T[0].bytes()), compressedBytes = double(b.matrix.bytes());
-              errMean = e.mean, errMax = e.max, errEnergy = e.energy;
+              errMean = e.mean, errMax = e.max, errEnergy = e.energy, errMeanLit = e.meanLit;
             }
-            if (c == bake::Compression::Block16) mbMs[K] = t.giMs;
+            if (c == bake::Compression::Block16 && first) mbMs[K] = t.giMs, mbGatherMs[K] = gatherPassMs(rec);
           } else {
             rec["matrix_bytes"] = T[0].bytes();
           }
           addAccuracy(s, r, direct, rec);
-          if (forTemporal && c == bake::Compression::Block16) {
+          if (forTemporal && c == bake::Compression::Block16 && first) {
             temporalMatrix = b.matrix;
             temporalExact = r.radiosity()->readIrradiance();
           }
-          std::printf("  multibounce K=%-3s %-7s gi %7.3f ms  frame %7.3f ms", bake::bouncesName(K).c_str(),
-                      bake::compressionName(c).c_str(), t.giMs, t.frameMs);
+          std::printf("  multibounce K=%-3s %-7s", bake::bouncesName(K).c_str(), bake::compressionName(c).c_str());
+          if (c != bake::Compression::None)
+            std::printf(" drop %.4g (%.1f %% of blocks)", dropBudget,
+                        100.0 * double(b.matrix.blockCount()) / (double(b.matrix.blockRows) * b.matrix.blockRows));
+          std::printf(" gi %7.3f ms  frame %7.3f ms", t.giMs, t.frameMs);
           if (rec.contains("ssim"))
             std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());
           std::printf("\n");
           out["records"].push_back(rec);
           // The same matrix with the vertex gather (block16, the largest K only).
-          if (K != temporalK || c != bake::Compression::Block16) continue;
+          if (K != temporalK || c != bake::Compression::Block16 || !first) continue;
           for (uint32_t vg : o.vertexGather) {
             if (vg == 0) continue;
             if (g_interrupted) throw bake::Cancelled();
@@ -561,6 +592,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
           rec["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}};
           addAccuracy(s, r, direct, rec);
           iterMs[K] = t.giMs;
+          iterGatherMs[K] = gatherPassMs(rec);
           std::printf("  iterative   K=%-3d         gi %7.3f ms  frame %7.3f ms", K, t.giMs, t.frameMs);
           if (rec.contains("ssim"))
             std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());
@@ -578,22 +610,15 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
                         {"bounces", temporalK < 0 ? json("inf") : json(temporalK)}, {"compression", "block16"}};
         tb["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}};
         sweepTemporal(ctx, s, render, b, temporalExact, direct, tb, out, progress, bar);
-        // The gather passes alone (inject and spread are the same for both methods).
-        auto gatherMs = [](const json& r) {
-          double ms = 0;
-          for (const auto& [pass, v] : r["pass_ms"].items())
-            if (pass.rfind("gi gather", 0) == 0 || pass.rfind("gi temporal", 0) == 0) ms += v.get<double>();
-          return ms;
-        };
         double gather = 0;
         for (const json& r : out["records"])
           if (r["scene"] == s.label && r["params"]["patches"] == n && r["params"]["rays_per_patch"] == rays) {
             if (r["method"] == "multibounce" && r["params"]["compression"] == "block16" &&
                 r["params"]["bounces"] == (temporalK < 0 ? json("inf") : json(temporalK)))
-              gather = gatherMs(r);
+              gather = gatherPassMs(r);
             if (r["method"] == "temporal" && r["params"]["Q"] == 32 && r["params"]["w"] == s.o.blends.front()) {
               temporalMs = r["gi_ms"].get<double>();
-              temporalGatherMs = gatherMs(r);
+              temporalGatherMs = gatherPassMs(r);
             }
           }
         if (temporalGatherMs > 0) temporalGatherRatio = gather / temporalGatherMs;
@@ -605,6 +630,11 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       if (mbMs.count(1) && mbMs.count(8)) sum["multibounce_k8_over_k1"] = mbMs[8] / mbMs[1];
       if (mbMs.count(2) && mbMs.count(8)) sum["multibounce_k8_over_k2"] = mbMs[8] / mbMs[2];
       if (mbMs.count(3) && iterMs.count(3)) sum["iterative_k3_over_multibounce_k3"] = iterMs[3] / mbMs[3];
+      // The gathers alone: K x gi bounce against gi gather (inject and spread are the same passes).
+      if (mbGatherMs.count(3) && iterGatherMs.count(3) && mbGatherMs[3] > 0)
+        sum["iterative_gather_k3_over_multibounce_gather_k3"] = iterGatherMs[3] / mbGatherMs[3];
+      if (mbGatherMs.count(1) && mbGatherMs.count(8) && mbGatherMs[1] > 0)
+        sum["multibounce_gather_k8_over_k1"] = mbGatherMs[8] / mbGatherMs[1];
       if (temporalMs > 0 && mbMs.count(temporalK)) sum["multibounce_over_temporal_q32"] = mbMs[temporalK] / temporalMs;
       // gi gather over gi temporal prep + gi temporal, at Q = 32 (issue 5's target)
       if (temporalGatherRatio > 0) sum["gather_over_temporal_q32"] = temporalGatherRatio;
@@ -613,6 +643,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
         sum["compressed_rel_error_mean_inf"] = errMean;
         sum["compressed_rel_error_max_inf"] = errMax;
         sum["compressed_rel_error_energy_inf"] = errEnergy;
+        sum["compressed_rel_error_mean_lit_inf"] = errMeanLit;
       }
       std::printf("  summary: %s\n", sum.dump().c_str());
       out["summary"].push_back(sum);

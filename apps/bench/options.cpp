@@ -55,6 +55,8 @@ and settings.
   --bounces        multi-bounce K values, inf = infinitely many (default 1,2,3,5,8,inf);
                    the iterative gather runs the finite ones
   --compression    block16, block8, none (default block16,none)
+  --drop-budget    drop budgets of block16 and block8, 0..0.05 (default 0: every block is
+                   kept); the first one is the one the summaries and the temporal method use
   --samples        temporal: alias-table samples Q per patch per frame (default 8,16,32,64,128)
   --blend          temporal: history weight w (default 0.9)
   --vertex-gather  rays per render vertex of the vertex gather, 0 = none (default 0): each
@@ -112,6 +114,9 @@ Options parseOptions(const std::vector<std::string>& args) {
     } else if (a == "--compression") {
       o.compressions.clear();
       for (const std::string& c : split(value())) o.compressions.push_back(bake::parseCompression(c));
+    } else if (a == "--drop-budget") {
+      o.dropBudgets.clear();
+      for (const std::string& d : split(value())) o.dropBudgets.push_back(cli::dropBudget(a, d));
     } else if (a == "--samples") {
       o.samples.clear();
       for (const std::string& q : split(value())) o.samples.push_back(cli::number<uint32_t>(a, q, 1, 256));

@@ -16,6 +16,8 @@ struct Options {
   std::vector<uint32_t> rays;     // rays per patch; empty: {256, 1024} ({1024} with --quick)
   std::vector<int> bounces;       // empty: 1 2 3 5 8 inf (quick: 1 3 8 inf); kInfiniteBounces = inf
   std::vector<bake::Compression> compressions = {bake::Compression::Block16, bake::Compression::None};
+  // Drop budgets of the block formats (compression.h); the first one feeds the summaries.
+  std::vector<float> dropBudgets = {float(bake::kDefaultDropBudget)};
   std::vector<uint32_t> samples;  // temporal Q; empty: 8 16 32 64 128 (quick: 8 32)
   std::vector<float> blends = {0.9f};  // temporal w
   std::vector<uint32_t> vertexGather = {0};  // rays per vertex; 0: the patch blend

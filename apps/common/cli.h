@@ -3,6 +3,7 @@
 #include <charconv>
 #include <string>
 
+#include "engine/bake/compression.h"
 #include "engine/bake/form_factors.h"
 #include "engine/error.h"
 
@@ -26,6 +27,17 @@ inline uint32_t vertexGatherRays(const std::string& flag, const std::string& tex
     throw Error(flag + " " + text + ": 0 (none) or " + std::to_string(bake::kMinVertexGatherRays) + ".." +
                 std::to_string(bake::kMaxVertexGatherRays) + " rays per vertex");
   return rays;
+}
+
+// The compression's drop budget (compression.h): a fraction 0..kMaxDropBudget.
+inline float dropBudget(const std::string& flag, const std::string& text) {
+  float value = -1;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end || !(value >= 0 && value <= bake::kMaxDropBudget))
+    throw Error(flag + " " + text + ": expected a fraction of a receiver's light in 0.." +
+                std::to_string(bake::kMaxDropBudget).substr(0, 4) + " (0: keep every block)");
+  return value;
 }
 
 }  // namespace bounce::cli

@@ -117,6 +117,7 @@ int run(const walkthrough::Options& o) {
     bp.vertexGather.seed = bp.formFactors.seed;
     bp.bounces = o.bounces;
     bp.compression = bake::parseCompression(o.compression);
+    bp.dropBudget = o.dropBudget;
     const std::filesystem::path file =
         o.bakeFile.empty() ? std::filesystem::path("bake") / (scenePath.stem().string() + ".bounce-bake") : o.bakeFile;
     const double bakeStart = nowMs();

@@ -40,6 +40,8 @@ usage: walkthrough [options]
                        the vertices blend the patches' irradiance)
   --bounces K|inf      bounces in the matrix, 1..16 or inf (default inf)
   --compression C      matrix storage: block16 (default), block8 or none (dense fp32)
+  --drop-budget F      largest share of a patch's light that dropped near-empty blocks may
+                       carry, 0..0.05 (default 0: every block is kept; see README)
   --iterative-bounces K  bounces per frame of --gi iterative (default 3)
   --samples Q          samples per patch per frame of --gi temporal, 1..256 (default 32)
   --blend W            history weight of --gi temporal, 0..0.999 (default 0.9): the estimate
@@ -112,7 +114,8 @@ Options parseOptions(const std::vector<std::string>& args) {
       o.compression = value();
       if (o.compression != "none" && o.compression != "block8" && o.compression != "block16")
         throw Error("--compression " + o.compression + ": use block16, block8 or none");
-    } else if (a == "--iterative-bounces") o.iterativeBounces = number<int>(a, value(), 1, 16);
+    } else if (a == "--drop-budget") o.dropBudget = cli::dropBudget(a, value());
+    else if (a == "--iterative-bounces") o.iterativeBounces = number<int>(a, value(), 1, 16);
     else if (a == "--samples") o.samples = number<uint32_t>(a, value(), 1, 256);
     else if (a == "--blend") o.blend = number<float>(a, value(), 0.0f, 0.999f);
     else if (a == "--jobs") o.jobs = number<unsigned>(a, value(), 1, 1024);

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/bake/bake.h"
+
 namespace bounce::walkthrough {
 
 struct Options {
@@ -38,6 +40,7 @@ struct Options {
   uint32_t vertexGather = 0;         // rays per render vertex of the vertex gather; 0: none
   int bounces = -1;                  // -1: infinite
   std::string compression = "block16";
+  float dropBudget = bake::BakeParams{}.dropBudget;  // share of a patch's light dropped blocks may carry
   int iterativeBounces = 3;          // --gi iterative: products with F per frame
   uint32_t samples = 32;             // --gi temporal: samples per patch per frame (1..256)
   float blend = 0.9f;                // --gi temporal: history weight w (0..0.999)

@@ -74,7 +74,7 @@ Bake bakeScene(const scene::Scene& source, const BakeParams& params, scene::Scen
     start = Clock::now();
     progress("compression", 0);  // compressMatrix() reports nothing itself
     const uint32_t blockSize = params.compression == Compression::Block8 ? 8 : 16;
-    bake.matrix = compressMatrix(transport.front(), blockSize, jobs);
+    bake.matrix = compressMatrix(transport.front(), blockSize, jobs, params.dropBudget);
     transport.clear();  // the dense matrix can be hundreds of MB: gone before anything else
     progress("compression", 1);
     bake.stageSeconds.emplace_back("compression", secondsSince(start));

@@ -21,6 +21,9 @@ struct BakeParams {
   FormFactorOptions formFactors;  // jobs is not part of a bake's identity
   int bounces = kInfiniteBounces;
   Compression compression = Compression::Block16;
+  // Largest share of a receiver's light the compression may drop with near-empty blocks
+  // (compression.h); 0 keeps every non-zero block. Part of the bake's identity.
+  float dropBudget = float(kDefaultDropBudget);
   VertexGatherOptions vertexGather;  // rays 0: none; seed and jobs: formFactors' are used
 };
 

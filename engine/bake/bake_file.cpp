@@ -203,6 +203,8 @@ std::string paramDifferences(const BakeParams& made, const BakeParams& asked) {
     differ(std::to_string(made.vertexGather.rays) + " vertex-gather rays", std::to_string(asked.vertexGather.rays));
   if (made.compression != asked.compression)
     differ(std::string("compression ") + compressionText(made.compression), compressionText(asked.compression));
+  if (made.compression != Compression::None && std::memcmp(&made.dropBudget, &asked.dropBudget, sizeof(float)) != 0)
+    differ("drop budget " + floatText(made.dropBudget), floatText(asked.dropBudget));
   return out;
 }
 
@@ -523,6 +525,7 @@ void fillHeader(uint8_t* h, uint64_t sceneHash, const BakeParams& p, uint64_t pa
   storeLittle<uint32_t>(h + 56, compressionCode(p.compression));
   storeLittle<uint32_t>(h + 60, p.vertexGather.rays);
   storeLittle<uint64_t>(h + 64, payloadBytes);
+  storeLittle<float>(h + 80, p.dropBudget);
   storeLittle<uint64_t>(h + kBakePayloadChecksumOffset, payloadSum);
   storeLittle<uint64_t>(h + kBakeHeaderChecksumOffset, bakeChecksum(h, kBakeHeaderBytes));
 }
@@ -760,6 +763,9 @@ BakeFileResult readChecked(const fs::path& path, uint64_t sceneHash, const BakeP
     throw CorruptFile("vertex-gather rays " + std::to_string(made.vertexGather.rays));
   made.vertexGather.seed = made.formFactors.seed;
   made.compression = compression == 0 ? Compression::None : compression == 1 ? Compression::Block8 : Compression::Block16;
+  made.dropBudget = loadLittle<float>(header + 80);
+  if (!(made.dropBudget >= 0 && made.dropBudget <= kMaxDropBudget))
+    throw CorruptFile("drop budget " + floatText(made.dropBudget));
   const uint64_t payloadBytes = loadLittle<uint64_t>(header + 64);
   const uint64_t payloadSum = loadLittle<uint64_t>(header + kBakePayloadChecksumOffset);
   if (payloadBytes > size - headerBytes)

@@ -23,6 +23,7 @@
 //   60  u32     VertexGatherOptions::rays (0: none; version 7)
 //   64  u64     payload bytes (the file is exactly header + payload bytes)
 //   72  u64     bakeChecksum() of the payload
+//   80  f32     BakeParams::dropBudget (version 8)   84  u32  zero
 // Payload: every array is a u64 element count followed by its elements; the order is that
 // of the Bake's fields (see bake_file.cpp, writePayload()).
 #include <cstddef>
@@ -37,9 +38,10 @@ namespace bounce::bake {
 
 // 2: block offsets and colour factors; 3: offsets times t; 4: alias tables (temporal
 // radiosity); 5, 6: alias-table weights from the codes and block maps only (cheaper sampling);
-// 7: the vertex gather (rays in the header, its sparse rows after the dense matrix)
-constexpr uint32_t kBakeFileVersion = 7;
-constexpr uint32_t kBakeHeaderBytes = 80;
+// 7: the vertex gather (rays in the header, its sparse rows after the dense matrix);
+// 8: block dropping (the drop budget in the header) and exact row sums
+constexpr uint32_t kBakeFileVersion = 8;
+constexpr uint32_t kBakeHeaderBytes = 88;
 constexpr size_t kBakeHeaderChecksumOffset = 16;
 constexpr size_t kBakePayloadChecksumOffset = 72;
 

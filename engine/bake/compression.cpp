@@ -252,11 +252,73 @@ void checkCompressed(const CompressedMatrix& m, const char* what) {
   }
 }
 
+// Adds, per row of one encoded block, sum_j columnColour_c(j) g (s_c u_j + o_c t_j): the
+// decoded row sum without the row's own colour factor. colour: the block's first column's 4
+// floats; columns: the block's columns inside the matrix.
+void addDecodedRowSums(const uint32_t* words, uint32_t b, float g, const float* colour, uint32_t columns,
+                       glm::dvec3* sum) {
+  float scale[3], offset[3];
+  decodeHeader(words, scale, offset);
+  for (uint32_t i = 0; i < b; ++i)
+    for (uint32_t j = 0; j < columns; ++j) {
+      const uint32_t e = i * b + j;
+      const double t = double((words[3 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0;
+      for (int c = 0; c < 3; ++c) sum[i][c] += double(colour[j * 4 + c]) * g * (scale[c] * t * t + offset[c] * t);
+    }
+}
+
+// Which blocks of block row br to drop: its blocks in increasing order of their largest share
+// of a row's light (channel means, a uniform input), each dropped while every row of the block
+// row keeps within `budget` of its light dropped in all. Fills segment (raw channel sums per
+// block column, row and channel) and dropped (one flag per block column; none for budget 0).
+void dropBlocks(const DenseRGB& m, uint32_t br, uint32_t b, double budget, std::vector<double>& segment,
+                std::vector<char>& dropped) {
+  const uint32_t n = m.n, rows = (n + b - 1) / b;
+  segment.assign(size_t(rows) * b * 3, 0.0);
+  dropped.assign(rows, 0);
+  std::vector<double> magnitude(b, 0.0);
+  for (uint32_t i = 0; i < b && br * b + i < n; ++i)
+    for (int c = 0; c < 3; ++c) {
+      const float* row = &m.channel[c][size_t(br * b + i) * n];
+      for (uint32_t j = 0; j < n; ++j) {
+        const double v = std::max(row[j], 0.0f);
+        segment[(size_t(j / b) * b + i) * 3 + c] += v;
+        magnitude[i] += v / 3;
+      }
+    }
+  auto share = [&](uint32_t bc, uint32_t i) {
+    const double* s = &segment[(size_t(bc) * b + i) * 3];
+    return magnitude[i] > 0 ? (s[0] + s[1] + s[2]) / 3 / magnitude[i] : 0.0;
+  };
+  std::vector<std::pair<double, uint32_t>> order;
+  for (uint32_t bc = 0; bc < rows; ++bc) {
+    double largest = 0;
+    for (uint32_t i = 0; i < b; ++i) largest = std::max(largest, share(bc, i));
+    if (largest > 0 && largest <= budget) order.emplace_back(largest, bc);  // none for budget 0
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<double> lost(b, 0.0);
+  for (const auto& [largest, bc] : order) {
+    bool fits = true;
+    for (uint32_t i = 0; i < b && fits; ++i) fits = lost[i] + share(bc, i) <= budget;
+    if (!fits) continue;
+    for (uint32_t i = 0; i < b; ++i) lost[i] += share(bc, i);
+    dropped[bc] = 1;
+  }
+}
+
 }  // namespace
 
-CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs) {
+void checkDropBudget(double budget, const char* what) {
+  if (!(budget >= 0 && budget <= kMaxDropBudget))
+    throw Error(std::string(what) + ": drop budget " + std::to_string(budget) + ", expected 0 to " +
+                std::to_string(kMaxDropBudget) + " (the share of a receiver's light its dropped blocks may carry)");
+}
+
+CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs, double dropBudget) {
   checkBlockSize(blockSize, "compress");
   checkDense(m, "compress");
+  checkDropBudget(dropBudget, "compress");
   const uint32_t n = m.n, b = blockSize, rows = (n + b - 1) / b;
   CompressedMatrix out;
   out.n = n;
@@ -371,7 +433,11 @@ CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned 
       std::vector<float> v(3 * b * b);
       std::vector<double> weight(b);
       std::vector<uint32_t> blockWords(words);
+      std::vector<double> segment;  // [block column][row in block][channel]: raw entry sums
+      std::vector<char> dropped;
       for (uint32_t br = r.begin(); br < r.end(); ++br) {
+        dropBlocks(m, br, b, dropBudget, segment, dropped);
+        std::vector<glm::dvec3> decodedSum(b, glm::dvec3(0));
         for (uint32_t i = 0; i < b; ++i) {
           const uint32_t row = br * b + i;
           // Rows far below the mean would get all the precision: floor them at 1e-3 of it.
@@ -379,6 +445,7 @@ CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned 
           weight[i] = magnitude > 0 ? 1.0 / (magnitude * magnitude) : 0.0;
         }
         for (uint32_t bc = 0; bc < rows; ++bc) {
+          if (dropped[bc]) continue;
           bool any = false;
           for (int c = 0; c < 3; ++c)
             for (uint32_t i = 0; i < b; ++i)
@@ -394,7 +461,22 @@ CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned 
           if (!any || !encoder.encode(v.data(), weight.data(), blockWords.data())) continue;
           rowColumns[br].push_back(bc);
           rowWords[br].insert(rowWords[br].end(), blockWords.begin(), blockWords.end());
+          addDecodedRowSums(blockWords.data(), b, out.globalScale, &out.columnColour[size_t(bc) * b * 4],
+                            std::min(b, n - bc * b), decodedSum.data());
         }
+        // Each row's colour factor then makes its decoded sum the exact one, per channel: the
+        // light of dropped blocks goes to the row's kept entries in proportion, and the
+        // quantisation's bias per row goes too. A uniform input (a furnace) gets its exact
+        // result; for any input a row's error from dropping is at most dropBudget x its sum x
+        // the largest input. Only this block row's rows are written (other threads read theirs).
+        for (uint32_t i = 0; i < b && br * b + i < n; ++i)
+          for (int c = 0; c < 3; ++c) {
+            double exact = 0;
+            for (uint32_t bc = 0; bc < rows; ++bc) exact += segment[(size_t(bc) * b + i) * 3 + c];
+            float& factor = out.rowColour[size_t(br * b + i) * 4 + c];
+            const double decoded = decodedSum[i][c] * factor;
+            if (exact > 0 && decoded > 0) factor = float(factor * (exact / decoded));
+          }
       }
     });
   });
@@ -474,7 +556,7 @@ CompressionError measureCompressionError(const CompressedMatrix& compressed, con
                 std::to_string(compressed.n) + " matrix against an exact " + std::to_string(exact.n) +
                 " x " + std::to_string(exact.n) + " one");
   CompressionError result;
-  uint64_t count = 0;
+  uint64_t count = 0, lit = 0;
   double differenceSum = 0, exactSum = 0;
   for (const auto& x : inputs) {
     const std::vector<glm::dvec3> y = multiply(exact, x), approx = multiply(compressed, x);
@@ -489,11 +571,14 @@ CompressionError measureCompressionError(const CompressedMatrix& compressed, con
       result.mean += e;
       result.max = std::max(result.max, e);
       ++count;
+      if (norm1(y[i]) >= 0.01 * mean) result.meanLit += e, ++lit;
       differenceSum += difference;
       exactSum += norm1(y[i]);
     }
   }
   if (count) result.mean /= double(count);
+  if (lit) result.meanLit /= double(lit);
+  result.litShare = count ? double(lit) / double(count) : 0.0;
   result.energy = exactSum > 0 ? differenceSum / exactSum : (differenceSum > 0 ? 1.0 : 0.0);
   return result;
 }

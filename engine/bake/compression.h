@@ -57,8 +57,31 @@ struct CompressedMatrix {
   }
 };
 
-// Multi-threaded (jobs threads, 0: all cores). Throws bounce::Error for blockSize not 8 or 16.
-CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs = 0);
+// Exact row sums: after its blocks are encoded, each row's colour factor is rescaled so that
+// its decoded sum is its exact sum, per channel. A uniform input (a furnace) is then exact
+// whatever the quantisation, and the per-row bias of the codes is gone (measured, infinite
+// bounces, block16: Cornell 4.2k patches, random B0, mean error 0.66 % -> 0.05 %, the scene's
+// light 0.94 % -> 0.49 %; Sponza 5k patches 0.37 % -> 0.11 % and 3.7 % -> 3.6 %).
+//
+// Block dropping (opt-in, dropBudget > 0): a block whose entries carry a negligible share of
+// its rows' light is not stored. Most blocks of a multi-bounce matrix of an occluded scene are
+// such (light that reached a distant room through two or three bounces): at 9.4k Sponza
+// patches 46 % of the infinite-bounce matrix's blocks carry at most 0.1 % of any row's light
+// for a uniform input. Per block row, blocks are dropped in increasing order of their largest
+// row share while every row's dropped blocks carry at most dropBudget of its sum; the exact
+// row sums then give their light to the row's kept entries in proportion, so a uniform input
+// stays exact, and for any input a row's error from dropping is at most dropBudget x its sum
+// x the largest input. Not the default: under sunlight a patch in shade may get most of its
+// little light through such blocks (Sponza, 5k patches, budget 0.001: 40 % fewer blocks and
+// the light-weighted error 0.69 -> 0.73 %, but 849 patches more than 10 % off).
+constexpr double kMaxDropBudget = 0.05;
+constexpr double kDefaultDropBudget = 0.0;
+// Throws bounce::Error, prefixed with `what`, unless 0 <= budget <= kMaxDropBudget.
+void checkDropBudget(double budget, const char* what);
+
+// Multi-threaded (jobs threads, 0: all cores). Throws bounce::Error for blockSize not 8 or 16
+// or a drop budget out of range.
+CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs = 0, double dropBudget = 0);
 DenseRGB decompressMatrix(const CompressedMatrix& m);
 // y = M x in double precision (the CPU reference of the GPU gather over this format).
 std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<glm::vec3>& x);
@@ -66,9 +89,13 @@ std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<gl
 struct CompressionError {
   double mean = 0, max = 0;  // relative error of M x per patch (see below)
   double energy = 0;         // sum_i |y'_i - y_i|_1 / sum_i |y_i|_1: the error weighted by the light
+  double meanLit = 0;        // mean of e_i over the patches with |y_i|_1 >= 1 % of the mean
+  double litShare = 0;       // the share of patches (and inputs) meanLit counts
 };
 // For each x in `inputs`: per patch e_i = |y'_i - y_i|_1 / max(|y_i|_1, 1e-3 * mean_i |y_i|_1),
-// y = exact x, y' = compressed x; mean and max over patches and inputs.
+// y = exact x, y' = compressed x; mean and max over patches and inputs. (In a sunlit scene
+// many patches get almost nothing - Sponza: 44 % of the patches under 1 % of the mean - and
+// their relative errors dominate `mean`; meanLit leaves them out.)
 CompressionError measureCompressionError(const CompressedMatrix& compressed, const DenseRGB& exact,
                                          const std::vector<std::vector<glm::vec3>>& inputs);
 

@@ -40,6 +40,9 @@ cp first.bounce-bake other.bounce-bake
 grep -q "^other.bounce-bake: stale (made for 128 rays per patch, 64 asked), rebaking$" log3.txt \
   || fail "no stale message: $(cat log3.txt)"
 grep -q "^wrote other.bounce-bake" log3.txt || fail "stale file not rebaked"
+"$exe" --patches 200 --rays 64 --drop-budget 0.01 --out other.bounce-bake > log3b.txt 2>&1 || fail "drop-budget rebake exited $?"
+grep -q "^other.bounce-bake: stale (made for drop budget 0, 0.00999999978 asked), rebaking$" log3b.txt \
+  || fail "no drop-budget stale message: $(cat log3b.txt)"
 
 # 4. A damaged byte in the payload: corrupt (checksum), rebaked; then reused again.
 size=$(stat -c %s $file)
@@ -53,9 +56,9 @@ grep -q "^$file: reused" log5.txt || fail "the rebaked file is not reused"
 # 5. Truncated inside the header.
 truncate -s 50 $file
 "$exe" "${tiny[@]}" > log6.txt 2>&1 || fail "truncated rebake exited $?"
-grep -q "^$file: corrupt (truncated inside the header (50 of 80 bytes)), rebaking$" log6.txt \
+grep -q "^$file: corrupt (truncated inside the header (50 of 88 bytes)), rebaking$" log6.txt \
   || fail "no truncation message: $(cat log6.txt)"
-[ "$(stat -c %s $file)" -gt 80 ] || fail "truncated file not rebaked"
+[ "$(stat -c %s $file)" -gt 88 ] || fail "truncated file not rebaked"
 
 # 6. --force bakes a valid file again.
 "$exe" "${tiny[@]}" --force > log7.txt 2>&1 || fail "--force exited $?"
@@ -84,6 +87,8 @@ expect_bad "--patches 12x: expected a number" --patches 12x
 expect_bad "--bounces 17: expected a number in 1\.\.16" --bounces 17
 expect_bad "--compression zip: use block16, block8 or none" --compression zip
 expect_bad "--patch-size -1: expected a size > 0" --patch-size -1
+expect_bad "--drop-budget 0\.5: expected a fraction of a receiver's light in 0\.\.0\.05" --drop-budget 0.5
+expect_bad "--drop-budget nan: expected a fraction" --drop-budget nan
 expect_bad "--patches and --patch-size" --patches 100 --patch-size 0.5
 expect_bad "--out: missing value" --out
 expect_bad "no-such-scene\.gltf: no such scene file" --scene no-such-scene.gltf

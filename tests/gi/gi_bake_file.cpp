@@ -496,6 +496,9 @@ TEST_F(BakeFileTest, OtherSceneOrParametersAreStale) {
   p.bounces = 3;
   stale(b.sceneHash, p, "made for inf bounces, 3 asked");
   p = b.params;
+  p.dropBudget = 0.002f;
+  stale(b.sceneHash, p, "made for drop budget 0, 0.00200000009 asked");
+  p = b.params;
   p.compression = Compression::None;
   stale(b.sceneHash, p, "made for compression block16, none asked");
   p.formFactors.raysPerPatch = 64;
@@ -517,6 +520,25 @@ TEST_F(BakeFileTest, OtherSceneOrParametersAreStale) {
   EXPECT_EQ(readBakeFile(file, b.sceneHash, p).state, BakeFileState::Ok);
   p.patches.patchSize = 0.5f;
   stale(b.sceneHash, p, "made for patch size 0.25, 0.5 asked");
+}
+
+TEST_F(BakeFileTest, DropBudgetOutOfRangeIsCorrupt) {
+  const Bake b = syntheticBake(Compression::Block16);
+  const fs::path file = dir_ / "drop.bounce-bake";
+  writeBakeFile(file, b);
+  std::vector<uint8_t> bytes = readBytes(file);
+  put<float>(bytes, 80, 0.5f);
+  reseal(bytes);
+  writeBytes(file, bytes);
+  const BakeFileResult r = readBakeFile(file, b.sceneHash, b.params);
+  EXPECT_EQ(r.state, BakeFileState::Corrupt) << r.message;
+  EXPECT_NE(r.message.find("drop budget 0.5"), std::string::npos) << r.message;
+  // A dense bake has no blocks to drop: its budget is no part of its identity.
+  const Bake d = syntheticBake(Compression::None);
+  writeBakeFile(file, d);
+  BakeParams p = d.params;
+  p.dropBudget = 0.01f;
+  EXPECT_EQ(readBakeFile(file, d.sceneHash, p).state, BakeFileState::Ok);
 }
 
 TEST_F(BakeFileTest, AnotherFormatVersionIsStale) {

@@ -345,6 +345,71 @@ TEST(Compression, IndirectLightErrorOnClosedBox) {
   }
 }
 
+TEST(Compression, EveryRowSumIsExact) {
+  // Each row's colour factor is fitted last so that the decoded row sums are the exact ones,
+  // per channel: a uniform input (a furnace) is exact, whatever the blocks' quantisation, and
+  // with dropped blocks too.
+  const Box box = closedBox(8, true);
+  const DenseRGB T = transportMatrices(box.F, box.albedo, {kInfiniteBounces}, 2)[0];
+  const std::vector<glm::vec3> ones(T.n, glm::vec3(1.0f));
+  const std::vector<glm::dvec3> exact = multiply(T, ones);
+  for (uint32_t b : {8u, 16u})
+    for (double budget : {0.0, 0.01}) {
+      const CompressedMatrix c = compressMatrix(T, b, 2, budget);
+      const std::vector<glm::dvec3> y = multiply(c, ones);
+      for (uint32_t i = 0; i < T.n; ++i)
+        for (int ch = 0; ch < 3; ++ch)
+          ASSERT_NEAR(y[i][ch], exact[i][ch], 2e-6 * exact[i][ch]) << "block" << b << " budget " << budget << " row " << i;
+    }
+}
+
+TEST(Compression, DropBudgetBoundsTheDroppedLight) {
+  // A matrix whose light falls off away from the diagonal: far blocks carry little of a row's
+  // light, so a budget drops them; no row's dropped blocks carry more than the budget of its
+  // light, and for any input a row's error stays within budget x row sum x largest input (plus
+  // the quantisation's).
+  const uint32_t n = 160;
+  DenseRGB m = zeroMatrix(n);
+  for (uint32_t i = 0; i < n; ++i)
+    for (uint32_t j = 0; j < n; ++j) {
+      const float d = float(i > j ? i - j : j - i);
+      set(m, i, j, glm::vec3(1.0f, 0.8f, 0.6f) * (std::exp(-d / 6.0f) + 1e-4f));
+    }
+  const std::vector<glm::vec3> ones(n, glm::vec3(1.0f));
+  const std::vector<glm::dvec3> rowSum = multiply(m, ones);
+  const CompressedMatrix all = compressMatrix(m, 16, 2, 0.0);
+  EXPECT_EQ(all.blockCount(), uint64_t(all.blockRows) * all.blockRows);  // budget 0 keeps every block
+  for (double budget : {0.001, 0.01, kMaxDropBudget}) {
+    const CompressedMatrix c = compressMatrix(m, 16, 2, budget);
+    EXPECT_LT(c.blockCount(), all.blockCount()) << budget;
+    std::vector<char> stored(size_t(c.blockRows) * c.blockRows, 0);
+    for (uint32_t br = 0; br < c.blockRows; ++br)
+      for (uint32_t k = c.blockRowStart[br]; k < c.blockRowStart[br + 1]; ++k)
+        stored[size_t(br) * c.blockRows + c.blockColumn[k]] = 1;
+    for (uint32_t i = 0; i < n; ++i) {
+      double dropped = 0, sum = 0;
+      for (uint32_t j = 0; j < n; ++j) {
+        const double v = (m.at(0, i, j) + m.at(1, i, j) + m.at(2, i, j)) / 3;
+        sum += v;
+        if (!stored[size_t(i / 16) * c.blockRows + j / 16]) dropped += v;
+      }
+      ASSERT_LE(dropped, budget * sum * (1 + 1e-9)) << "row " << i << ", budget " << budget;
+    }
+    for (uint32_t seed : {3u, 4u}) {
+      const std::vector<glm::vec3> x = randomVector(n, seed);
+      const std::vector<glm::dvec3> y = multiply(c, x), exact = multiply(m, x);
+      for (uint32_t i = 0; i < n; ++i)
+        for (int ch = 0; ch < 3; ++ch)
+          ASSERT_LE(std::abs(y[i][ch] - exact[i][ch]), budget * rowSum[i][ch] + 0.01 * exact[i][ch])
+              << "row " << i << ", budget " << budget;
+    }
+  }
+  for (double bad : {-1e-3, kMaxDropBudget * 1.5, double(NAN)}) {
+    EXPECT_THROW(compressMatrix(m, 16, 2, bad), Error) << bad;
+    EXPECT_THROW(checkDropBudget(bad, "test"), Error) << bad;
+  }
+}
+
 TEST(Compression, ErrorMeasureFollowsItsDefinition) {
   // A 2 x 2 matrix whose compression is exact except for a known entry.
   DenseRGB exact = zeroMatrix(2);
@@ -363,6 +428,11 @@ TEST(Compression, ErrorMeasureFollowsItsDefinition) {
   set(dark, 1, 1, glm::vec3(1e-9f));
   const CompressedMatrix cd = compressMatrix(dark, 8, 1);
   EXPECT_LT(measureCompressionError(cd, dark, {x}).max, 1e-3);
+  // meanLit counts only the patches with at least 1 % of the mean light: here patch 0.
+  const CompressionError ed = measureCompressionError(c, dark, {x});
+  EXPECT_DOUBLE_EQ(ed.litShare, 0.5);
+  EXPECT_DOUBLE_EQ(ed.meanLit, 0.0);  // patch 0 is exact; patch 1 (1e-9 of the light) is not counted
+  EXPECT_GT(ed.mean, 0.0);
   EXPECT_THROW(measureCompressionError(c, zeroMatrix(3), {x}), Error);
 }
 
