@@ -92,6 +92,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     throw Error("radiosity: " + std::to_string(samplesPerPatch_) + " light-injection samples per patch (at most " +
                 std::to_string(kGroup) + ")");
   maxRange_ = std::min<VkDeviceSize>(ctx.properties().limits.maxStorageBufferRange, 1ull << 31);
+  if (options_.maxBindingBytes) maxRange_ = std::min<VkDeviceSize>(maxRange_, options_.maxBindingBytes);
   padded_ = (n_ + 63) / 64 * 64;
 
   // Patch data, samples and vertex weights.
@@ -155,7 +156,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
           std::copy_n(m.blockData.begin() + b * W, 3, data.begin() + b * gpuW);
           std::copy_n(m.blockData.begin() + b * W + 3, W - 3, data.begin() + b * gpuW + 4);
         }
-        blockData_ = storage(ctx, data, "gi matrix blocks");
+        blockData_ = storage(ctx, data, "gi matrix blocks", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
       }
       if (m.rowColour.size() != size_t(n_) * 4 || m.columnColour.size() != size_t(n_) * 4)
         throw Error("radiosity: the bake's compressed matrix lacks its colour factors");
@@ -174,28 +175,34 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         scaledView_ = texelView(ctx, scaled_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, scaled_.size);
       }
       rowsForB0 = std::max(rowsForB0, m.blockRows * m.blockSize);
-      // Chunks of whole block rows whose data fits one binding (offset aligned down).
-      const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minStorageBufferOffsetAlignment, 16);
+      // Chunks of whole block rows whose data fits one texel buffer view (offset aligned down),
+      // each with its RGBA32UI view.
+      const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minTexelBufferOffsetAlignment, 16);
+      VkDeviceSize maxView =
+          std::min<VkDeviceSize>(VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 16, 1ull << 31);
+      if (options_.maxBindingBytes) maxView = std::min<VkDeviceSize>(maxView, options_.maxBindingBytes);
       const uint64_t W = m.wordsPerBlock() + 1;  // as laid out above
       uint32_t br = 0;
       while (br < m.blockRows) {
         const VkDeviceSize start = VkDeviceSize(m.blockRowStart[br]) * W * 4 / align * align;
         uint32_t end = br + 1;
-        while (end < m.blockRows && VkDeviceSize(m.blockRowStart[end + 1]) * W * 4 - start <= maxRange_) ++end;
+        while (end < m.blockRows && VkDeviceSize(m.blockRowStart[end + 1]) * W * 4 - start <= maxView) ++end;
         Chunk c;
         c.firstRow = br * m.blockSize;
         c.rows = std::min(end * m.blockSize, n_) - c.firstRow;
         c.offset = start;
-        c.range = std::max<VkDeviceSize>(VkDeviceSize(m.blockRowStart[end]) * W * 4 - start, 4);
-        if (c.range > maxRange_) throw Error("radiosity: one block row of the matrix exceeds the device's binding size");
+        c.range = std::max<VkDeviceSize>(VkDeviceSize(m.blockRowStart[end]) * W * 4 - start, 16);
+        if (c.range > maxView) throw Error("radiosity: one block row of the matrix exceeds the device's texel buffer size");
         c.firstWord = uint32_t(start / 16);  // in uvec4 (start is a multiple of 16)
         chunks_.push_back(c);
+        dataViews_.push_back(texelView(ctx, blockData_.buffer, VK_FORMAT_R32G32B32A32_UINT, c.offset,
+                                       std::min<VkDeviceSize>(c.range, blockData_.size - c.offset)));
         br = end;
       }
       gather_ = vk::createComputePipeline(
           ctx, uniformX_ ? std::span<const uint32_t>(spv_gi_gather_comp) : std::span<const uint32_t>(spv_gi_gather_wide_comp),
           computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                            uniformX_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
           sizeof(gpu::GiPush), "gi gather");
@@ -476,7 +483,8 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle x, fg::Buffer
   const auto& gather = graph.addPass<Gather>(
       "gi gather",
       [&](fg::PassBuilder& b, Gather& d) {
-        for (int c = 0; c < 3; ++c) d.m[c] = b.read(m[c], fg::Access::StorageReadCompute);
+        for (int c = 0; c < 3; ++c)
+          d.m[c] = b.read(m[c], compressed_ && c == 2 ? fg::Access::TexelReadCompute : fg::Access::StorageReadCompute);
         d.x = b.read(x, !compressed_ ? fg::Access::StorageReadCompute
                         : uniformX_  ? fg::Access::UniformBuffer
                                      : fg::Access::TexelReadCompute);
@@ -491,7 +499,7 @@ void RadiosityPasses::addGather(fg::Graph& graph, fg::BufferHandle x, fg::Buffer
           if (compressed_) {
             w.buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[0]))
                 .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[1]))
-                .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.m[2]), c.offset, c.range)
+                .texelBuffer(2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, dataViews_[&c - chunks_.data()])  // d.m[2]
                 .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.colour));
           } else {
             for (uint32_t k = 0; k < 3; ++k)

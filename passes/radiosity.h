@@ -36,6 +36,9 @@ struct RadiosityOptions {
   GiMethod method = GiMethod::MultiBounce;
   int iterativeBounces = 3;         // GiMethod::Iterative: K products with F per frame (1..16)
   bake::TemporalOptions temporal;  // GiMethod::Temporal: samples Q, blend w, seed
+  // Largest matrix binding in bytes (0: the device's limits); the gathers cut larger matrices
+  // into chunks of whole rows. Tests set it small to run the chunked path on small scenes.
+  uint64_t maxBindingBytes = 0;
 };
 
 // Temporal radiosity as its own frame-graph node pair (engine/bake/temporal.h has the method
@@ -142,6 +145,7 @@ class RadiosityPasses {
   // Texel buffer views: the gather reads entries and B through them (on lavapipe a texel fetch
   // at differing addresses is a vectorised gather, a storage-buffer load a loop over lanes).
   std::vector<VkBufferView> bufferViews_, entryViews_;
+  std::vector<VkBufferView> dataViews_;  // the compressed gather's block data, one view per chunk
   VkBufferView radiosityView_ = VK_NULL_HANDLE;
   VkBufferView scaledView_ = VK_NULL_HANDLE;  // the wide gather's x (over scaled_)
   // A view kept in bufferViews_ (destroyed with this object).

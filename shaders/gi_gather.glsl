@@ -3,11 +3,13 @@
 // 4096 patches), gi_gather_wide.comp (BOUNCE_GATHER_X_TEXEL) through a uniform texel buffer
 // (on lavapipe both are vectorised gathers; a storage buffer would be a loop over the lanes).
 // A dispatch covers the block rows from first row counts.z on and sees the block data from
-// uvec4 counts.w on (bindings are limited to 128 MiB on some devices, so large matrices come in
-// chunks).
+// uvec4 counts.w on (texel buffers are limited to maxTexelBufferElements, so large matrices
+// come in chunks).
 //
 // Shaped for lavapipe, where a load whose address differs between invocations costs a loop
-// over the 8 SIMD lanes (storage buffers) or a gather (uniform buffers): each invocation sums
+// over the 8 SIMD lanes (storage buffers) or one vectorised gather (uniform and texel buffers),
+// so the block data is read through a uniform texel buffer (25-40 % faster than a storage
+// buffer: Cornell 4.2k patches 9.3 -> 6.5 ms, Sponza 5k 11-13.5 -> 7.7-9.6 ms). Each invocation sums
 // kGatherRows rows of one block row (rows sub, sub + B / kGatherRows, ...), so the 3 x B
 // loads of x per block serve all of them, and reads x through a uniform buffer where it fits.
 // Every row's sum runs in the same order as with one row per invocation.
@@ -21,7 +23,7 @@ layout(set = 0, binding = 0, std430) readonly buffer RowStart { uint blockRowSta
 layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]; };
 // Per block on the GPU: its 3 header words and a zero, then the codes (B / 4 words per row), so
 // a block starts on 16 bytes and a 16-wide row is one uvec4 (passes/radiosity.cpp lays it out).
-layout(set = 0, binding = 2, std430) readonly buffer Data { uvec4 blockData[]; };
+layout(set = 0, binding = 2) uniform usamplerBuffer blockData;  // RGBA32UI
 // x = B0 * column colour factors (written by gi inject), padded to whole blocks.
 #ifdef BOUNCE_GATHER_X_TEXEL
 layout(set = 0, binding = 3) uniform samplerBuffer xTexel;  // RGBA32F
@@ -50,12 +52,12 @@ void gatherRows(uint B) {
   for (uint r = 0u; r < kGatherRows; ++r) sum[r] = vec3(0);
   for (uint k = blockRowStart[blockRow]; k < blockRowStart[blockRow + 1u]; ++k) {
     uint base = k * quadsPerBlock - push.counts.w;
-    uvec4 header = blockData[base];
+    uvec4 header = texelFetch(blockData, int(base));
     vec2 w0 = unpackHalf2x16(header.x), w1 = unpackHalf2x16(header.y), w2 = unpackHalf2x16(header.z);
     vec3 scale = vec3(w0, w1.x), offset = vec3(w1.y, w2);
     uint col0 = blockColumn[k] * B;
     uvec4 codes[kGatherRows];  // the uvec4 holding each row's codes (B = 8: two rows share one)
-    for (uint r = 0u; r < kGatherRows; ++r) codes[r] = blockData[base + 1u + (sub + r * stride) * B / 16u];
+    for (uint r = 0u; r < kGatherRows; ++r) codes[r] = texelFetch(blockData, int(base + 1u + (sub + r * stride) * B / 16u));
     vec3 accU[kGatherRows], accT[kGatherRows];  // sum u x and sum t x, u = t^2, t = q / 255
     for (uint r = 0u; r < kGatherRows; ++r) {
       accU[r] = vec3(0);

@@ -99,6 +99,27 @@ TEST_F(GiGpu, CompressedGatherEqualsCpuDecodeOfTheSameBlocks) {
   EXPECT_LT(worstRelative(h, expected), 1e-4);
 }
 
+TEST_F(GiGpu, GatherInChunksEqualsOneBinding) {
+  // Small bindings: the compressed matrix (texel-buffer views of whole block rows, 16 KiB) and
+  // the dense one (storage ranges of 64-row multiples, 256 KiB) come in several chunks; the
+  // result is the same as with one binding, bit for bit.
+  for (bake::Compression c : {bake::Compression::Block16, bake::Compression::Block8, bake::Compression::None}) {
+    const Baked& b = cornellBake(c);
+    const bool dense = c == bake::Compression::None;
+    passes::RendererSettings one, chunked;
+    chunked.gi.maxBindingBytes = dense ? 256 * 1024 : 16 * 1024;
+    const uint64_t bytes = dense ? b.bake.dense.bytes() / 3 : b.bake.matrix.bytes();
+    EXPECT_GT(bytes, 2 * chunked.gi.maxBindingBytes) << bake::compressionName(c);  // so there are several chunks
+    passes::Renderer r1(ctx(), b.render, one, &b.bake), r2(ctx(), b.render, chunked, &b.bake);
+    r1.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+    r2.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+    const std::vector<glm::vec3> h1 = r1.radiosity()->readIrradiance(), h2 = r2.radiosity()->readIrradiance();
+    ASSERT_EQ(h1.size(), h2.size());
+    ASSERT_TRUE(allFinite(h2));
+    for (size_t i = 0; i < h1.size(); ++i) ASSERT_EQ(h1[i], h2[i]) << bake::compressionName(c) << " patch " << i;
+  }
+}
+
 TEST_F(GiGpu, DenseGatherEqualsDoubleReference) {
   for (int bounces : {bake::kInfiniteBounces, 1, 3}) {
     const Baked& b = cornellBake(bake::Compression::None, bounces);
