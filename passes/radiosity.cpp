@@ -232,17 +232,32 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     std::vector<float> rows(size_t(n_) * padded_, 0.0f);
     for (uint32_t i = 0; i < n_; ++i)
       for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) rows[size_t(i) * padded_ + F.column[k]] = F.value[k];
-    dense_[0] = storage(ctx, rows, "gi form factors");
+    // F, B_in and B0 through texel buffers (gi_bounce.comp): one RGBA32F view per row chunk.
+    dense_[0] = storage(ctx, rows, "gi form factors", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     chunks_ = rowChunks(padded_ * 4);
-    for (int k = 0; k < 2; ++k) ping_[k] = zeroed(ctx, VkDeviceSize(padded_) * 16, k ? "gi bounce b" : "gi bounce a");
+    const VkDeviceSize maxView = VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 16;
+    for (const Chunk& c : chunks_) {
+      if (c.range > maxView) throw Error("radiosity: a row chunk of the form factors exceeds the device's texel buffer size");
+      dataViews_.push_back(texelView(ctx, dense_[0].buffer, VK_FORMAT_R32G32B32A32_SFLOAT, c.offset,
+                                     std::min<VkDeviceSize>(c.range, dense_[0].size - c.offset)));
+    }
+    if (padded_ > ctx.properties().limits.maxTexelBufferElements)
+      throw Error("radiosity: " + std::to_string(padded_) + " patches exceed the device's texel buffer size");
+    for (int k = 0; k < 2; ++k) {
+      ping_[k] = zeroed(ctx, VkDeviceSize(padded_) * 16, k ? "gi bounce b" : "gi bounce a",
+                        VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+      pingViews_[k] = texelView(ctx, ping_[k].buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, ping_[k].size);
+    }
     bounce_ = vk::createComputePipeline(
         ctx, spv_gi_bounce_comp,
-        computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        computeBindings({VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                          VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
         sizeof(gpu::GiPush), "gi bounce");
   }
-  primary_ = zeroed(ctx, VkDeviceSize(rowsForB0) * 16, "gi primary radiosity");
+  primary_ = zeroed(ctx, VkDeviceSize(rowsForB0) * 16, "gi primary radiosity", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+  if (options_.method == GiMethod::Iterative)
+    primaryView_ = texelView(ctx, primary_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, primary_.size);
   // H: the spread reads it from a uniform buffer (all 64 KiB of the shader's array) where it fits.
   irradiance_ = patchVectorBuffer(ctx, padded_, uniformH_, "gi patch irradiance");
 
@@ -601,20 +616,22 @@ void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg:
     const auto& pass = graph.addPass<Bounce>(
         "gi bounce " + std::to_string(k + 1),
         [&](fg::PassBuilder& b, Bounce& d) {
-          d.f = b.read(F, fg::Access::StorageReadCompute);
-          d.b0 = b.read(b0, fg::Access::StorageReadCompute);
-          d.in = k == 0 ? d.b0 : b.read(in, fg::Access::StorageReadCompute);  // bounce 1 starts from B0
+          d.f = b.read(F, fg::Access::TexelReadCompute);
+          d.b0 = b.read(b0, fg::Access::TexelReadCompute);
+          d.in = k == 0 ? d.b0 : b.read(in, fg::Access::TexelReadCompute);  // bounce 1 starts from B0
           d.patches = b.read(patches, fg::Access::StorageReadCompute);
           d.out = b.write(out, fg::Access::StorageWriteCompute);
           d.h = b.write(h, fg::Access::StorageWriteCompute);
         },
-        [this](const Bounce& d, fg::PassContext& pc) {
+        [this, k](const Bounce& d, fg::PassContext& pc) {
           vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, bounce_.pipeline);
+          // Views of d.f (per chunk), d.in (B0 or the other ping buffer) and d.b0.
+          const VkBufferView in = k == 0 ? primaryView_ : pingViews_[(k - 1) & 1];
           for (const Chunk& c : chunks_) {
             vk::DescriptorWrites()
-                .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.f), c.offset, c.range)
-                .buffer(1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.in))
-                .buffer(2, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.b0))
+                .texelBuffer(0, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, dataViews_[&c - chunks_.data()])
+                .texelBuffer(1, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, in)
+                .texelBuffer(2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, primaryView_)
                 .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.patches))
                 .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
                 .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))

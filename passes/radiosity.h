@@ -145,7 +145,10 @@ class RadiosityPasses {
   // Texel buffer views: the gather reads entries and B through them (on lavapipe a texel fetch
   // at differing addresses is a vectorised gather, a storage-buffer load a loop over lanes).
   std::vector<VkBufferView> bufferViews_, entryViews_;
-  std::vector<VkBufferView> dataViews_;  // the compressed gather's block data, one view per chunk
+  // The compressed gather's block data or the iterative gather's F, one view per chunk; the
+  // iterative gather's B0 and ping buffers.
+  std::vector<VkBufferView> dataViews_;
+  VkBufferView primaryView_ = VK_NULL_HANDLE, pingViews_[2] = {};
   VkBufferView radiosityView_ = VK_NULL_HANDLE;
   VkBufferView scaledView_ = VK_NULL_HANDLE;  // the wide gather's x (over scaled_)
   // A view kept in bufferViews_ (destroyed with this object).
