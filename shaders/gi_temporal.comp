@@ -37,11 +37,12 @@ uint hash(uint x) {
   return x;
 }
 
-void main() {
+// B is 16 or 8, a constant once inlined (main), so the loops over a row's codes unroll.
+void sampleRow(uint B) {
   uint row = push.counts.z + gl_GlobalInvocationID.x;
   uint n = push.counts.x;
   if (row >= n) return;
-  uint B = push.counts.y, Q = push.sampling.x, P = push.extra.x;
+  uint Q = push.sampling.x, P = push.extra.x;
   bool history = push.extra.y != 0u;
   float keep = 1.0 - state[P].x;
   vec3 est = vec3(0.0);
@@ -124,4 +125,11 @@ void main() {
   vec3 result = history ? keep * hPrevious[row].rgb + est : est;
   hCurrent[row] = vec4(result, 0.0);
   h[row] = vec4(result, 0.0);
+}
+
+void main() {
+  if (push.counts.y == 16u)
+    sampleRow(16u);
+  else
+    sampleRow(8u);
 }
