@@ -195,10 +195,9 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         if (c.range > maxView) throw Error("radiosity: one block row of the matrix exceeds the device's texel buffer size");
         c.firstWord = uint32_t(start / 16);  // in uvec4 (start is a multiple of 16)
         chunks_.push_back(c);
-        dataViews_.push_back(texelView(ctx, blockData_.buffer, VK_FORMAT_R32G32B32A32_UINT, c.offset,
-                                       std::min<VkDeviceSize>(c.range, blockData_.size - c.offset)));
         br = end;
       }
+      dataViews_ = chunkViews(ctx, chunks_, blockData_, VK_FORMAT_R32G32B32A32_UINT);
       gather_ = vk::createComputePipeline(
           ctx, uniformX_ ? std::span<const uint32_t>(spv_gi_gather_comp) : std::span<const uint32_t>(spv_gi_gather_wide_comp),
           computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
@@ -236,11 +235,9 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     dense_[0] = storage(ctx, rows, "gi form factors", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     chunks_ = rowChunks(padded_ * 4);
     const VkDeviceSize maxView = VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 16;
-    for (const Chunk& c : chunks_) {
+    for (const Chunk& c : chunks_)
       if (c.range > maxView) throw Error("radiosity: a row chunk of the form factors exceeds the device's texel buffer size");
-      dataViews_.push_back(texelView(ctx, dense_[0].buffer, VK_FORMAT_R32G32B32A32_SFLOAT, c.offset,
-                                     std::min<VkDeviceSize>(c.range, dense_[0].size - c.offset)));
-    }
+    dataViews_ = chunkViews(ctx, chunks_, dense_[0], VK_FORMAT_R32G32B32A32_SFLOAT);
     if (padded_ > ctx.properties().limits.maxTexelBufferElements)
       throw Error("radiosity: " + std::to_string(padded_) + " patches exceed the device's texel buffer size");
     for (int k = 0; k < 2; ++k) {
@@ -321,9 +318,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
                   std::to_string(lim.maxTexelBufferElements) + " elements)");
     radiosity_ = zeroed(ctx, VkDeviceSize(padded_) * 16, "gi patch radiosity", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     radiosityView_ = texelView(ctx, radiosity_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, radiosity_.size);
-    for (const Chunk& c : vertexChunks_)
-      entryViews_.push_back(texelView(ctx, vertexGatherEntries_.buffer, VK_FORMAT_R32_UINT, c.offset,
-                                      std::min<VkDeviceSize>(c.range, vertexGatherEntries_.size - c.offset)));
+    entryViews_ = chunkViews(ctx, vertexChunks_, vertexGatherEntries_, VK_FORMAT_R32_UINT);
     radiosityPipe_ = vk::createComputePipeline(
         ctx, spv_gi_radiosity_comp,
         computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
@@ -349,6 +344,14 @@ VkBufferView RadiosityPasses::texelView(const vk::Context& ctx, VkBuffer buffer,
     throw Error("radiosity: cannot create a texel buffer view");
   bufferViews_.push_back(v);
   return v;
+}
+
+std::vector<VkBufferView> RadiosityPasses::chunkViews(const vk::Context& ctx, const std::vector<Chunk>& chunks,
+                                                      const vk::Buffer& b, VkFormat format) {
+  std::vector<VkBufferView> views;
+  for (const Chunk& c : chunks)
+    views.push_back(texelView(ctx, b.buffer, format, c.offset, std::min<VkDeviceSize>(c.range, b.size - c.offset)));
+  return views;
 }
 
 RadiosityPasses::~RadiosityPasses() {

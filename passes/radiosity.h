@@ -154,6 +154,9 @@ class RadiosityPasses {
   // A view kept in bufferViews_ (destroyed with this object).
   VkBufferView texelView(const vk::Context& ctx, VkBuffer buffer, VkFormat format, VkDeviceSize offset,
                          VkDeviceSize range);
+  // One such view of b per chunk (its offset and range, clipped to b's end).
+  std::vector<VkBufferView> chunkViews(const vk::Context& ctx, const std::vector<Chunk>& chunks, const vk::Buffer& b,
+                                       VkFormat format);
   vk::Pipeline radiosityPipe_, vertexGather_;
   float vertexGatherScale_ = 0;
 };

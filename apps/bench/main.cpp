@@ -513,17 +513,20 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             std::uniform_real_distribution<float> u(0.0f, 1.0f);
             std::vector<glm::vec3> random(n);
             for (glm::vec3& v : random) v = {u(rng), u(rng), u(rng)};
-            const bake::CompressionError e = bake::measureCompressionError(b.matrix, T[0], {b0, random});
+            // Per input - the scene's B0 (sunlight leaves many patches dark) and random - and both.
+            const bake::CompressionError es = bake::measureCompressionError(b.matrix, T[0], {b0});
+            const bake::CompressionError er = bake::measureCompressionError(b.matrix, T[0], {random});
+            const bake::CompressionError e = bake::mergeCompressionErrors({es, er});
             rec["rel_error_mean"] = e.mean;
             rec["rel_error_max"] = e.max;
             rec["rel_error_energy"] = e.energy;  // sum |error| / sum |exact| over patches
             rec["rel_error_mean_lit"] = e.meanLit;  // patches with at least 1 % of the mean light
             rec["rel_error_lit_share"] = e.litShare;
-            // The same per input: the scene's B0 (sunlight leaves many patches dark) and random.
-            const bake::CompressionError es = bake::measureCompressionError(b.matrix, T[0], {b0});
-            const bake::CompressionError er = bake::measureCompressionError(b.matrix, T[0], {random});
-            rec["rel_error_scene"] = {{"mean", es.mean}, {"max", es.max}, {"energy", es.energy}, {"mean_lit", es.meanLit}};
-            rec["rel_error_random"] = {{"mean", er.mean}, {"max", er.max}, {"energy", er.energy}, {"mean_lit", er.meanLit}};
+            auto fields = [](const bake::CompressionError& x) {
+              return json{{"mean", x.mean}, {"max", x.max}, {"energy", x.energy}, {"mean_lit", x.meanLit}};
+            };
+            rec["rel_error_scene"] = fields(es);
+            rec["rel_error_random"] = fields(er);
             rec["matrix_bytes"] = b.matrix.bytes();
             if (K == bake::kInfiniteBounces && c == bake::Compression::Block16 && first) {
               denseBytes = double(T[0].bytes()), compressedBytes = double(b.matrix.bytes());

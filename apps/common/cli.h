@@ -34,7 +34,7 @@ inline float dropBudget(const std::string& flag, const std::string& text) {
   float value = -1;
   const char* end = text.data() + text.size();
   auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  if (ec != std::errc() || ptr != end || !(value >= 0 && value <= bake::kMaxDropBudget))
+  if (ec != std::errc() || ptr != end || !bake::validDropBudget(value))
     throw Error(flag + " " + text + ": expected a fraction of a receiver's light in 0.." +
                 std::to_string(bake::kMaxDropBudget).substr(0, 4) + " (0: keep every block)");
   return value;

@@ -764,7 +764,7 @@ BakeFileResult readChecked(const fs::path& path, uint64_t sceneHash, const BakeP
   made.vertexGather.seed = made.formFactors.seed;
   made.compression = compression == 0 ? Compression::None : compression == 1 ? Compression::Block8 : Compression::Block16;
   made.dropBudget = loadLittle<float>(header + 80);
-  if (!(made.dropBudget >= 0 && made.dropBudget <= kMaxDropBudget))
+  if (!validDropBudget(made.dropBudget))
     throw CorruptFile("drop budget " + floatText(made.dropBudget));
   const uint64_t payloadBytes = loadLittle<uint64_t>(header + 64);
   const uint64_t payloadSum = loadLittle<uint64_t>(header + kBakePayloadChecksumOffset);

@@ -252,6 +252,9 @@ void checkCompressed(const CompressedMatrix& m, const char* what) {
   }
 }
 
+// Code e (row-major) of an encoded block.
+uint32_t codeAt(const uint32_t* words, uint32_t e) { return (words[3 + e / 4] >> (8 * (e % 4))) & 0xffu; }
+
 // Adds, per row of one encoded block, sum_j columnColour_c(j) g (s_c u_j + o_c t_j): the
 // decoded row sum without the row's own colour factor. colour: the block's first column's 4
 // floats; columns: the block's columns inside the matrix.
@@ -261,40 +264,46 @@ void addDecodedRowSums(const uint32_t* words, uint32_t b, float g, const float* 
   decodeHeader(words, scale, offset);
   for (uint32_t i = 0; i < b; ++i)
     for (uint32_t j = 0; j < columns; ++j) {
-      const uint32_t e = i * b + j;
-      const double t = double((words[3 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0;
+      const double t = codeAt(words, i * b + j) / 255.0;
       for (int c = 0; c < 3; ++c) sum[i][c] += double(colour[j * 4 + c]) * g * (scale[c] * t * t + offset[c] * t);
     }
 }
 
-// Which blocks of block row br to drop: its blocks in increasing order of their largest share
-// of a row's light (channel means, a uniform input), each dropped while every row of the block
-// row keeps within `budget` of its light dropped in all. Fills segment (raw channel sums per
-// block column, row and channel) and dropped (one flag per block column; none for budget 0).
-void dropBlocks(const DenseRGB& m, uint32_t br, uint32_t b, double budget, std::vector<double>& segment,
-                std::vector<char>& dropped) {
+// The raw (non-negative) entry sums of block row br: segment[(bc * b + i) * 3 + c] over block
+// column bc of row i, channel c; rowSum[i] over the whole row.
+void blockRowSums(const DenseRGB& m, uint32_t br, uint32_t b, std::vector<double>& segment,
+                  std::vector<glm::dvec3>& rowSum) {
   const uint32_t n = m.n, rows = (n + b - 1) / b;
   segment.assign(size_t(rows) * b * 3, 0.0);
-  dropped.assign(rows, 0);
-  std::vector<double> magnitude(b, 0.0);
+  rowSum.assign(b, glm::dvec3(0.0));
   for (uint32_t i = 0; i < b && br * b + i < n; ++i)
     for (int c = 0; c < 3; ++c) {
       const float* row = &m.channel[c][size_t(br * b + i) * n];
       for (uint32_t j = 0; j < n; ++j) {
         const double v = std::max(row[j], 0.0f);
         segment[(size_t(j / b) * b + i) * 3 + c] += v;
-        magnitude[i] += v / 3;
+        rowSum[i][c] += v;
       }
     }
+}
+
+// Which block columns of a block row to drop (one flag each): its blocks in increasing order of
+// their largest share of a row's light (channel means, a uniform input), each dropped while
+// every row of the block row keeps within `budget` of its light dropped in all. segment and
+// rowSum from blockRowSums().
+void chooseDroppedBlocks(const std::vector<double>& segment, const std::vector<glm::dvec3>& rowSum, uint32_t b,
+                         double budget, std::vector<char>& dropped) {
+  const uint32_t rows = uint32_t(dropped.size());
   auto share = [&](uint32_t bc, uint32_t i) {
     const double* s = &segment[(size_t(bc) * b + i) * 3];
-    return magnitude[i] > 0 ? (s[0] + s[1] + s[2]) / 3 / magnitude[i] : 0.0;
+    const double all = rowSum[i].x + rowSum[i].y + rowSum[i].z;
+    return all > 0 ? (s[0] + s[1] + s[2]) / all : 0.0;
   };
   std::vector<std::pair<double, uint32_t>> order;
   for (uint32_t bc = 0; bc < rows; ++bc) {
     double largest = 0;
     for (uint32_t i = 0; i < b; ++i) largest = std::max(largest, share(bc, i));
-    if (largest > 0 && largest <= budget) order.emplace_back(largest, bc);  // none for budget 0
+    if (largest > 0 && largest <= budget) order.emplace_back(largest, bc);
   }
   std::sort(order.begin(), order.end());
   std::vector<double> lost(b, 0.0);
@@ -310,7 +319,7 @@ void dropBlocks(const DenseRGB& m, uint32_t br, uint32_t b, double budget, std::
 }  // namespace
 
 void checkDropBudget(double budget, const char* what) {
-  if (!(budget >= 0 && budget <= kMaxDropBudget))
+  if (!validDropBudget(budget))
     throw Error(std::string(what) + ": drop budget " + std::to_string(budget) + ", expected 0 to " +
                 std::to_string(kMaxDropBudget) + " (the share of a receiver's light its dropped blocks may carry)");
 }
@@ -433,11 +442,14 @@ CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned 
       std::vector<float> v(3 * b * b);
       std::vector<double> weight(b);
       std::vector<uint32_t> blockWords(words);
-      std::vector<double> segment;  // [block column][row in block][channel]: raw entry sums
+      std::vector<double> segment;  // blockRowSums()
+      std::vector<glm::dvec3> rowSum, decodedSum;
       std::vector<char> dropped;
       for (uint32_t br = r.begin(); br < r.end(); ++br) {
-        dropBlocks(m, br, b, dropBudget, segment, dropped);
-        std::vector<glm::dvec3> decodedSum(b, glm::dvec3(0));
+        blockRowSums(m, br, b, segment, rowSum);
+        dropped.assign(rows, 0);
+        if (dropBudget > 0) chooseDroppedBlocks(segment, rowSum, b, dropBudget, dropped);
+        decodedSum.assign(b, glm::dvec3(0));
         for (uint32_t i = 0; i < b; ++i) {
           const uint32_t row = br * b + i;
           // Rows far below the mean would get all the precision: floor them at 1e-3 of it.
@@ -474,8 +486,7 @@ CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned 
         // codes' noise, and is not applied.
         for (uint32_t i = 0; i < b && br * b + i < n; ++i)
           for (int c = 0; c < 3; ++c) {
-            double exact = 0;
-            for (uint32_t bc = 0; bc < rows; ++bc) exact += segment[(size_t(bc) * b + i) * 3 + c];
+            const double exact = rowSum[i][c];
             float& factor = out.rowColour[size_t(br * b + i) * 4 + c];
             const double decoded = decodedSum[i][c] * factor;
             if (exact > 0 && decoded > 0 && exact / decoded <= 4 && exact / decoded >= 0.25)
@@ -508,7 +519,7 @@ DenseRGB decompressMatrix(const CompressedMatrix& m) {
         for (uint32_t j = 0; j < b; ++j) {
           const uint32_t row = br * b + i, col = m.blockColumn[k] * b + j, e = i * b + j;
           if (row >= n || col >= n) continue;
-          const float t = float((words[3 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0f;
+          const float t = float(codeAt(words, e)) / 255.0f;
           for (int c = 0; c < 3; ++c)
             out.channel[c][size_t(row) * n + col] = m.rowColour[size_t(row) * 4 + c] *
                                                     m.columnColour[size_t(col) * 4 + c] * m.globalScale *
@@ -537,7 +548,7 @@ std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<gl
         for (uint32_t j = 0; j < b; ++j) {
           const uint32_t col = m.blockColumn[k] * b + j, e = i * b + j;
           if (col >= n) break;
-          const double t = double((words[3 + e / 4] >> (8 * (e % 4))) & 0xffu) / 255.0;
+          const double t = double(codeAt(words, e)) / 255.0;
           const glm::dvec3 xc = glm::dvec3(x[col]) * glm::dvec3(m.columnColour[size_t(col) * 4],
                                                                 m.columnColour[size_t(col) * 4 + 1],
                                                                 m.columnColour[size_t(col) * 4 + 2]);
@@ -559,32 +570,51 @@ CompressionError measureCompressionError(const CompressedMatrix& compressed, con
     throw Error("compression error: a compressed " + std::to_string(compressed.n) + " x " +
                 std::to_string(compressed.n) + " matrix against an exact " + std::to_string(exact.n) +
                 " x " + std::to_string(exact.n) + " one");
-  CompressionError result;
-  uint64_t count = 0, lit = 0;
-  double differenceSum = 0, exactSum = 0;
+  std::vector<CompressionError> parts;
   for (const auto& x : inputs) {
     const std::vector<glm::dvec3> y = multiply(exact, x), approx = multiply(compressed, x);
     auto norm1 = [](const glm::dvec3& v) { return std::abs(v.x) + std::abs(v.y) + std::abs(v.z); };
     double mean = 0;
     for (const auto& v : y) mean += norm1(v);
     mean = y.empty() ? 0 : mean / double(y.size());
+    CompressionError p;
+    uint64_t lit = 0;
     for (size_t i = 0; i < y.size(); ++i) {
       const double difference = norm1(approx[i] - y[i]);
       // DBL_MIN keeps an all-zero exact result finite: any difference then reads as huge.
       const double e = difference == 0 ? 0.0 : difference / std::max({norm1(y[i]), 1e-3 * mean, 1e-300});
-      result.mean += e;
-      result.max = std::max(result.max, e);
-      ++count;
-      if (norm1(y[i]) >= 0.01 * mean) result.meanLit += e, ++lit;
-      differenceSum += difference;
-      exactSum += norm1(y[i]);
+      p.mean += e;
+      p.max = std::max(p.max, e);
+      if (norm1(y[i]) >= 0.01 * mean) p.meanLit += e, ++lit;
+      p.difference += difference;
+      p.light += norm1(y[i]);
     }
+    p.samples = y.size();
+    if (p.samples) p.mean /= double(p.samples);
+    if (lit) p.meanLit /= double(lit);
+    p.litShare = p.samples ? double(lit) / double(p.samples) : 0.0;
+    parts.push_back(p);
   }
-  if (count) result.mean /= double(count);
-  if (lit) result.meanLit /= double(lit);
-  result.litShare = count ? double(lit) / double(count) : 0.0;
-  result.energy = exactSum > 0 ? differenceSum / exactSum : (differenceSum > 0 ? 1.0 : 0.0);
-  return result;
+  return mergeCompressionErrors(parts);
+}
+
+CompressionError mergeCompressionErrors(const std::vector<CompressionError>& parts) {
+  CompressionError r;
+  double lit = 0;
+  for (const CompressionError& p : parts) {
+    r.mean += p.mean * double(p.samples);
+    r.max = std::max(r.max, p.max);
+    r.meanLit += p.meanLit * p.litShare * double(p.samples);
+    lit += p.litShare * double(p.samples);
+    r.difference += p.difference;
+    r.light += p.light;
+    r.samples += p.samples;
+  }
+  if (r.samples) r.mean /= double(r.samples);
+  if (lit > 0) r.meanLit /= lit;
+  r.litShare = r.samples ? lit / double(r.samples) : 0.0;
+  r.energy = r.light > 0 ? r.difference / r.light : (r.difference > 0 ? 1.0 : 0.0);
+  return r;
 }
 
 }  // namespace bounce::bake

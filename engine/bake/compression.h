@@ -66,17 +66,18 @@ struct CompressedMatrix {
 // Block dropping (opt-in, dropBudget > 0): a block whose entries carry a negligible share of
 // its rows' light is not stored. Most blocks of a multi-bounce matrix of an occluded scene are
 // such (light that reached a distant room through two or three bounces): at 9.4k Sponza
-// patches 46 % of the infinite-bounce matrix's blocks carry at most 0.1 % of any row's light
-// for a uniform input. Per block row, blocks are dropped in increasing order of their largest
+// patches 46 % of the infinite-bounce matrix's blocks can go while no row loses more than
+// 0.1 % of its light for a uniform input. Per block row, blocks are dropped in increasing order of their largest
 // row share while every row's dropped blocks carry at most dropBudget of its sum; the exact
 // row sums then give their light to the row's kept entries in proportion, so a uniform input
 // stays exact, and for any input a row's error from dropping is at most dropBudget x its sum
 // x the largest input. Not the default: under sunlight a patch in shade may get most of its
-// little light through such blocks (Sponza, 5k patches, budget 0.001: 40 % fewer blocks and
+// little light through such blocks (Sponza, 5k patches, budget 0.001: 32 % fewer blocks and
 // the light-weighted error 0.69 -> 0.73 %, but 849 patches more than 10 % off).
 constexpr double kMaxDropBudget = 0.05;
 constexpr double kDefaultDropBudget = 0.0;
-// Throws bounce::Error, prefixed with `what`, unless 0 <= budget <= kMaxDropBudget.
+inline bool validDropBudget(double budget) { return budget >= 0 && budget <= kMaxDropBudget; }  // false for NaN
+// Throws bounce::Error, prefixed with `what`, unless validDropBudget(budget).
 void checkDropBudget(double budget, const char* what);
 
 // Multi-threaded (jobs threads, 0: all cores). Throws bounce::Error for blockSize not 8 or 16
@@ -91,6 +92,8 @@ struct CompressionError {
   double energy = 0;         // sum_i |y'_i - y_i|_1 / sum_i |y_i|_1: the error weighted by the light
   double meanLit = 0;        // mean of e_i over the patches with |y_i|_1 >= 1 % of the mean
   double litShare = 0;       // the share of patches (and inputs) meanLit counts
+  uint64_t samples = 0;      // patches x inputs measured
+  double difference = 0, light = 0;  // sum_i |y'_i - y_i|_1 and sum_i |y_i|_1 (energy's terms)
 };
 // For each x in `inputs`: per patch e_i = |y'_i - y_i|_1 / max(|y_i|_1, 1e-3 * mean_i |y_i|_1),
 // y = exact x, y' = compressed x; mean and max over patches and inputs. (In a sunlit scene
@@ -98,5 +101,7 @@ struct CompressionError {
 // their relative errors dominate `mean`; meanLit leaves them out.)
 CompressionError measureCompressionError(const CompressedMatrix& compressed, const DenseRGB& exact,
                                          const std::vector<std::vector<glm::vec3>>& inputs);
+// The measure over all the parts' patches and inputs together, as if measured at once.
+CompressionError mergeCompressionErrors(const std::vector<CompressionError>& parts);
 
 }  // namespace bounce::bake

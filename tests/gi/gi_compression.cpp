@@ -436,6 +436,24 @@ TEST(Compression, ErrorMeasureFollowsItsDefinition) {
   EXPECT_THROW(measureCompressionError(c, zeroMatrix(3), {x}), Error);
 }
 
+TEST(Compression, MergedErrorsEqualOneMeasureOfAllInputs) {
+  // The bench measures each input alone and merges: the same numbers as one measure of both.
+  const Box box = closedBox(6, true);
+  const DenseRGB T = transportMatrices(box.F, box.albedo, {kInfiniteBounces}, 2)[0];
+  const CompressedMatrix c = compressMatrix(T, 16, 2);
+  const std::vector<glm::vec3> a = lightInput(box), r = randomVector(T.n, 9);
+  const CompressionError both = measureCompressionError(c, T, {a, r});
+  const CompressionError merged =
+      mergeCompressionErrors({measureCompressionError(c, T, {a}), measureCompressionError(c, T, {r})});
+  EXPECT_EQ(merged.samples, 2u * T.n);
+  EXPECT_NEAR(merged.mean, both.mean, 1e-12);
+  EXPECT_EQ(merged.max, both.max);
+  EXPECT_NEAR(merged.energy, both.energy, 1e-12);
+  EXPECT_NEAR(merged.meanLit, both.meanLit, 1e-12);
+  EXPECT_NEAR(merged.litShare, both.litShare, 1e-12);
+  EXPECT_GT(both.mean, 0.0);
+}
+
 TEST(Compression, BadArgumentsThrow) {
   const DenseRGB m = randomDense(20, 1);
   for (uint32_t b : {0u, 4u, 12u, 32u}) EXPECT_THROW(compressMatrix(m, b), Error) << b;
