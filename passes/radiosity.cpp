@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 
 #include "engine/error.h"
 #include "engine/vk/context.h"
 #include "gi_bounce_comp.spv.h"
+#include "gi_bounce_sparse_comp.spv.h"
 #include "gi_gather_comp.spv.h"
 #include "gi_gather_dense_comp.spv.h"
 #include "gi_gather_wide_comp.spv.h"
@@ -228,16 +230,45 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     const bake::SparseMatrix& F = bake.formFactors;
     if (F.rows != n_ || F.rowStart.size() != size_t(n_) + 1)
       throw Error("radiosity: the bake's form factors do not match its patches");
-    std::vector<float> rows(size_t(n_) * padded_, 0.0f);
-    for (uint32_t i = 0; i < n_; ++i)
-      for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) rows[size_t(i) * padded_ + F.column[k]] = F.value[k];
-    // F, B_in and B0 through texel buffers (gi_bounce.comp): one RGBA32F view per row chunk.
-    dense_[0] = storage(ctx, rows, "gi form factors", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-    chunks_ = rowChunks(padded_ * 4);
-    const VkDeviceSize maxView = VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 16;
-    for (const Chunk& c : chunks_)
-      if (c.range > maxView) throw Error("radiosity: a row chunk of the form factors exceeds the device's texel buffer size");
-    dataViews_ = chunkViews(ctx, chunks_, dense_[0], VK_FORMAT_R32G32B32A32_SFLOAT);
+    if (options_.iterativeSparse) {
+      // F's non-zeros: (column, value bits) per entry, read through RG32UI views per row chunk.
+      if (F.column.size() != F.value.size() || F.rowStart.back() != F.value.size() ||
+          F.value.size() > std::numeric_limits<uint32_t>::max())
+        throw Error("radiosity: the bake's form factors have inconsistent sparse rows");
+      std::vector<uint32_t> entries(std::max<size_t>(2 * F.value.size(), 2), 0);
+      for (size_t k = 0; k < F.value.size(); ++k) {
+        entries[2 * k] = F.column[k];
+        std::memcpy(&entries[2 * k + 1], &F.value[k], 4);
+      }
+      dense_[0] = storage(ctx, entries, "gi form factors", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+      sparseStart_ = storage(ctx, std::vector<uint32_t>(F.rowStart.begin(), F.rowStart.end()), "gi form factor rows");
+      chunks_ = sparseRowChunks(F.rowStart, 8, "form factors");
+      dataViews_ = chunkViews(ctx, chunks_, dense_[0], VK_FORMAT_R32G32_UINT);
+      bounceSparse_ = vk::createComputePipeline(
+          ctx, spv_gi_bounce_sparse_comp,
+          computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                           VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+          sizeof(gpu::GiPush), "gi bounce");
+    } else {
+      std::vector<float> rows(size_t(n_) * padded_, 0.0f);
+      for (uint32_t i = 0; i < n_; ++i)
+        for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) rows[size_t(i) * padded_ + F.column[k]] = F.value[k];
+      // F, B_in and B0 through texel buffers (gi_bounce.comp): one RGBA32F view per row chunk.
+      dense_[0] = storage(ctx, rows, "gi form factors", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+      chunks_ = rowChunks(padded_ * 4);
+      const VkDeviceSize maxView = VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 16;
+      for (const Chunk& c : chunks_)
+        if (c.range > maxView) throw Error("radiosity: a row chunk of the form factors exceeds the device's texel buffer size");
+      dataViews_ = chunkViews(ctx, chunks_, dense_[0], VK_FORMAT_R32G32B32A32_SFLOAT);
+      bounce_ = vk::createComputePipeline(
+          ctx, spv_gi_bounce_comp,
+          computeBindings({VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                           VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+          sizeof(gpu::GiPush), "gi bounce");
+    }
     if (padded_ > ctx.properties().limits.maxTexelBufferElements)
       throw Error("radiosity: " + std::to_string(padded_) + " patches exceed the device's texel buffer size");
     for (int k = 0; k < 2; ++k) {
@@ -245,12 +276,6 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
                         VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
       pingViews_[k] = texelView(ctx, ping_[k].buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, ping_[k].size);
     }
-    bounce_ = vk::createComputePipeline(
-        ctx, spv_gi_bounce_comp,
-        computeBindings({VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                         VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
-        sizeof(gpu::GiPush), "gi bounce");
   }
   primary_ = zeroed(ctx, VkDeviceSize(rowsForB0) * 16, "gi primary radiosity", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
   if (options_.method == GiMethod::Iterative)
@@ -284,24 +309,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         n_ > (1u << bake::kVertexGatherPatchBits))
       throw Error("radiosity: a vertex gather of " + std::to_string(rays) + " rays for " + std::to_string(n_) +
                   " patches does not fit its 22-bit patch and 10-bit count entries");
-    // Chunks of whole rows whose entries fit one texel buffer view (offsets aligned down).
-    const VkDeviceSize align = std::max<VkDeviceSize>(ctx.properties().limits.minTexelBufferOffsetAlignment, 4);
-    const VkDeviceSize maxView = std::min<VkDeviceSize>(VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 4,
-                                                        maxRange_);
-    for (uint32_t v0 = 0; v0 < vertices_;) {
-      const VkDeviceSize start = VkDeviceSize(G.rowStart[v0]) * 4 / align * align;
-      uint32_t v1 = v0 + 1;
-      while (v1 < vertices_ && VkDeviceSize(G.rowStart[v1 + 1]) * 4 - start <= maxView) ++v1;
-      Chunk c;
-      c.firstRow = v0;
-      c.rows = v1 - v0;
-      c.offset = start;
-      c.range = std::max<VkDeviceSize>(VkDeviceSize(G.rowStart[v1]) * 4 - start, 4);
-      if (c.range > maxView) throw Error("radiosity: one vertex-gather row exceeds the device's texel buffer size");
-      c.firstWord = uint32_t(start / 4);
-      vertexChunks_.push_back(c);
-      v0 = v1;
-    }
+    vertexChunks_ = sparseRowChunks(G.rowStart, 4, "vertex gather");
     std::vector<uint32_t> starts(G.rowStart.begin(), G.rowStart.end());
     std::vector<uint32_t> entries(std::max<size_t>(G.value.size(), 1), 0);
     for (size_t k = 0; k < G.value.size(); ++k) {
@@ -359,6 +367,33 @@ RadiosityPasses::~RadiosityPasses() {
   for (VkBufferView v : bufferViews_) vkDestroyBufferView(ctx_.device(), v, nullptr);
 }
 
+std::vector<RadiosityPasses::Chunk> RadiosityPasses::sparseRowChunks(const std::vector<uint64_t>& rowStart,
+                                                                     VkDeviceSize entryBytes, const char* what) const {
+  const VkDeviceSize align =
+      std::max<VkDeviceSize>(ctx_.properties().limits.minTexelBufferOffsetAlignment, entryBytes);
+  VkDeviceSize maxView = std::min<VkDeviceSize>(
+      VkDeviceSize(ctx_.properties().limits.maxTexelBufferElements) * entryBytes, maxRange_);
+  if (options_.maxBindingBytes) maxView = std::min<VkDeviceSize>(maxView, options_.maxBindingBytes);
+  const uint32_t rows = uint32_t(rowStart.size() - 1);
+  std::vector<Chunk> chunks;
+  for (uint32_t r0 = 0; r0 < rows;) {
+    const VkDeviceSize start = VkDeviceSize(rowStart[r0]) * entryBytes / align * align;
+    uint32_t r1 = r0 + 1;
+    while (r1 < rows && VkDeviceSize(rowStart[r1 + 1]) * entryBytes - start <= maxView) ++r1;
+    Chunk c;
+    c.firstRow = r0;
+    c.rows = r1 - r0;
+    c.offset = start;
+    c.range = std::max<VkDeviceSize>(VkDeviceSize(rowStart[r1]) * entryBytes - start, entryBytes);
+    if (c.range > maxView)
+      throw Error(std::string("radiosity: one row of the ") + what + " exceeds the device's texel buffer size");
+    c.firstWord = uint32_t(start / entryBytes);
+    chunks.push_back(c);
+    r0 = r1;
+  }
+  return chunks;
+}
+
 std::vector<RadiosityPasses::Chunk> RadiosityPasses::rowChunks(uint32_t rowBytes) const {
   // Rows per binding: a multiple of 64 (offsets stay 256-byte aligned: rows are padded to 64).
   const uint64_t fit = maxRange_ / rowBytes / 64 * 64;
@@ -379,7 +414,7 @@ VkDeviceSize RadiosityPasses::bytes() const {
   VkDeviceSize total = 0;
   for (const vk::Buffer* b : {&uniforms_, &patches_, &samples_, &weights_, &primary_, &irradiance_, &ping_[0],
                               &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &scaled_, &dense_[0], &dense_[1],
-                              &dense_[2], &vertexGatherStart_, &vertexGatherEntries_, &radiosity_})
+                              &dense_[2], &sparseStart_, &vertexGatherStart_, &vertexGatherEntries_, &radiosity_})
     if (*b) total += b->size;
   if (temporal_) total += temporal_->bytes();
   return total;
@@ -608,18 +643,22 @@ fg::BufferHandle RadiosityPasses::addVertexGather(fg::Graph& graph, fg::BufferHa
 void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle& b0,
                                  fg::BufferHandle& h) {
   const fg::BufferHandle F = graph.importBuffer("gi form factors", dense_[0].buffer, {dense_[0].size});
+  const fg::BufferHandle starts = options_.iterativeSparse
+                                      ? graph.importBuffer("gi form factor rows", sparseStart_.buffer, {sparseStart_.size})
+                                      : fg::BufferHandle{};
   fg::BufferHandle ping[2] = {graph.importBuffer("gi bounce a", ping_[0].buffer, {ping_[0].size}),
                               graph.importBuffer("gi bounce b", ping_[1].buffer, {ping_[1].size})};
   fg::BufferHandle in = b0;
   for (int k = 0; k < options_.iterativeBounces; ++k) {
     struct Bounce {
-      fg::BufferHandle f, in, b0, patches, out, h;
+      fg::BufferHandle f, starts, in, b0, patches, out, h;
     };
     fg::BufferHandle& out = ping[k & 1];
     const auto& pass = graph.addPass<Bounce>(
         "gi bounce " + std::to_string(k + 1),
         [&](fg::PassBuilder& b, Bounce& d) {
           d.f = b.read(F, fg::Access::TexelReadCompute);
+          if (options_.iterativeSparse) d.starts = b.read(starts, fg::Access::StorageReadCompute);
           d.b0 = b.read(b0, fg::Access::TexelReadCompute);
           d.in = k == 0 ? d.b0 : b.read(in, fg::Access::TexelReadCompute);  // bounce 1 starts from B0
           d.patches = b.read(patches, fg::Access::StorageReadCompute);
@@ -627,21 +666,26 @@ void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg:
           d.h = b.write(h, fg::Access::StorageWriteCompute);
         },
         [this, k](const Bounce& d, fg::PassContext& pc) {
-          vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, bounce_.pipeline);
-          // Views of d.f (per chunk), d.in (B0 or the other ping buffer) and d.b0.
+          const vk::Pipeline& pipe = options_.iterativeSparse ? bounceSparse_ : bounce_;
+          vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipe.pipeline);
+          // Views of d.f (per chunk), d.in (B0 or the other ping buffer) and d.b0; the sparse F
+          // also binds its row starts first.
           const VkBufferView in = k == 0 ? primaryView_ : pingViews_[(k - 1) & 1];
+          const uint32_t first = options_.iterativeSparse ? 1 : 0;
           for (const Chunk& c : chunks_) {
-            vk::DescriptorWrites()
-                .texelBuffer(0, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, dataViews_[&c - chunks_.data()])
-                .texelBuffer(1, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, in)
-                .texelBuffer(2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, primaryView_)
-                .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.patches))
-                .buffer(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
-                .buffer(5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
-                .push(ctx_, pc.cmd, bounce_);
+            vk::DescriptorWrites writes;
+            if (options_.iterativeSparse) writes.buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.starts));
+            writes.texelBuffer(first, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, dataViews_[&c - chunks_.data()])
+                .texelBuffer(first + 1, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, in)
+                .texelBuffer(first + 2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, primaryView_)
+                .buffer(first + 3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.patches))
+                .buffer(first + 4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.out))
+                .buffer(first + 5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+                .push(ctx_, pc.cmd, pipe);
             gpu::GiPush push{};
-            push.counts = glm::uvec4(n_, padded_, c.firstRow, 0);
-            pushConstants(pc.cmd, bounce_, push);
+            push.counts = options_.iterativeSparse ? glm::uvec4(c.rows, c.firstRow, c.firstWord, 0)
+                                                   : glm::uvec4(n_, padded_, c.firstRow, 0);
+            pushConstants(pc.cmd, pipe, push);
             vkCmdDispatch(pc.cmd, groups(c.rows), 1, 1);
           }
         });

@@ -35,6 +35,10 @@ enum class GiMethod { MultiBounce, Iterative, Temporal };
 struct RadiosityOptions {
   GiMethod method = GiMethod::MultiBounce;
   int iterativeBounces = 3;         // GiMethod::Iterative: K products with F per frame (1..16)
+  // GiMethod::Iterative over F's non-zeros alone (CSR, gi_bounce_sparse.comp) instead of the
+  // dense F: the stronger classic baseline where F is sparse (R rays per patch: at most R
+  // non-zeros per row).
+  bool iterativeSparse = false;
   bake::TemporalOptions temporal;  // GiMethod::Temporal: samples Q, blend w, seed
   // Largest matrix binding in bytes (0: the device's limits); the gathers cut larger matrices
   // into chunks of whole rows. Tests set it small to run the chunked path on small scenes.
@@ -115,6 +119,11 @@ class RadiosityPasses {
     uint32_t firstWord = 0;              // compressed: uvec4 offset of the binding
   };
   std::vector<Chunk> rowChunks(uint32_t rowBytes) const;  // dense matrices (rows of rowBytes)
+  // Sparse rows (rowStart: rows + 1 entry offsets) in chunks of whole rows whose entries of
+  // entryBytes each fit one texel buffer view (offsets aligned down; firstWord: the first
+  // entry a view holds). `what` names the matrix in errors.
+  std::vector<Chunk> sparseRowChunks(const std::vector<uint64_t>& rowStart, VkDeviceSize entryBytes,
+                                     const char* what) const;
   // x: B0 (dense) or B0 * column colours (compressed, written by gi inject).
   void addGather(fg::Graph& graph, fg::BufferHandle x, fg::BufferHandle& h);
   void addBounces(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle& b0, fg::BufferHandle& h);
@@ -130,11 +139,12 @@ class RadiosityPasses {
   bool uniformH_ = false;  // the spread reads H from a uniform buffer (gi_spread.comp)  // the compressed gather reads x from a uniform buffer (gi_gather.comp)
   uint32_t blockSize_ = 0;
   float globalScale_ = 1;
-  vk::Pipeline inject_, gather_, gatherDense_, bounce_, spread_;
+  vk::Pipeline inject_, gather_, gatherDense_, bounce_, bounceSparse_, spread_;
   vk::Buffer uniforms_, patches_, samples_, weights_, primary_, irradiance_, ping_[2];
   vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_;  // compressed matrix
   vk::Buffer scaled_;  // per frame: B0 * column colours (gi inject writes it)
   vk::Buffer dense_[3];                                  // dense matrix, or F (iterative) in [0]
+  vk::Buffer sparseStart_;  // iterativeSparse: F's row starts (F's entries in dense_[0], RG32UI)
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;
   std::unique_ptr<TemporalGather> temporal_;

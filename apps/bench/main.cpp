@@ -454,7 +454,8 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       });
       bake::CompressedMatrix temporalMatrix;
       std::vector<glm::vec3> temporalExact;
-      std::map<int, double> mbMs, iterMs, mbGatherMs, iterGatherMs;  // GI passes; gather passes alone
+      // GI passes; gather passes alone (iterative: the dense F, sparse: its non-zeros)
+      std::map<int, double> mbMs, iterMs, sparseMs, mbGatherMs, iterGatherMs, sparseGatherMs;
       double temporalMs = 0, temporalGatherMs = 0, temporalGatherRatio = 0;
       double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0, errMeanLit = 0;
       for (int K : o.bounces) {
@@ -581,22 +582,27 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             b.params.vertexGather = {};
           }
         }
-        if (K > 0 && wants(o, "iterative")) {
+        // The classic gather: K products with the dense F per frame, or with F's non-zeros alone.
+        for (const bool sparse : {false, true}) {
+          const char* method = sparse ? "iterative-sparse" : "iterative";
+          if (K <= 0 || !wants(o, method)) continue;
           passes::RendererSettings settings;
           settings.gi.method = passes::GiMethod::Iterative;
           settings.gi.iterativeBounces = K;
+          settings.gi.iterativeSparse = sparse;
           passes::Renderer r(ctx, render, settings, &b);
           const Timing t = measure(r, s.frame, s.extent, o.frames);
           json rec = base;
-          rec["method"] = "iterative";
+          rec["method"] = method;
           rec["params"] = {{"patches", n}, {"target_patches", target}, {"rays_per_patch", rays}, {"bounces", K}};
           rec.update(timingJson(t));
           rec["gi_bytes"] = r.radiosity()->bytes();
           rec["bake_s"] = {{"patches", patchSeconds}, {"form factors", ffSeconds}};
+          if (sparse) rec["form_factor_entries"] = b.formFactors.nonZeros();
           addAccuracy(s, r, direct, rec);
-          iterMs[K] = t.giMs;
-          iterGatherMs[K] = gatherPassMs(rec);
-          std::printf("  iterative   K=%-3d         gi %7.3f ms  frame %7.3f ms", K, t.giMs, t.frameMs);
+          (sparse ? sparseMs : iterMs)[K] = t.giMs;
+          (sparse ? sparseGatherMs : iterGatherMs)[K] = gatherPassMs(rec);
+          std::printf("  %-16s K=%-3d    gi %7.3f ms  frame %7.3f ms", method, K, t.giMs, t.frameMs);
           if (rec.contains("ssim"))
             std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());
           std::printf("\n");
@@ -636,6 +642,9 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       // The gathers alone: K x gi bounce against gi gather (inject and spread are the same passes).
       if (mbGatherMs.count(3) && iterGatherMs.count(3) && mbGatherMs[3] > 0)
         sum["iterative_gather_k3_over_multibounce_gather_k3"] = iterGatherMs[3] / mbGatherMs[3];
+      if (mbMs.count(3) && sparseMs.count(3)) sum["iterative_sparse_k3_over_multibounce_k3"] = sparseMs[3] / mbMs[3];
+      if (mbGatherMs.count(3) && sparseGatherMs.count(3) && mbGatherMs[3] > 0)
+        sum["iterative_sparse_gather_k3_over_multibounce_gather_k3"] = sparseGatherMs[3] / mbGatherMs[3];
       if (mbGatherMs.count(1) && mbGatherMs.count(8) && mbGatherMs[1] > 0)
         sum["multibounce_gather_k8_over_k1"] = mbGatherMs[8] / mbGatherMs[1];
       if (temporalMs > 0 && mbMs.count(temporalK)) sum["multibounce_over_temporal_q32"] = mbMs[temporalK] / temporalMs;

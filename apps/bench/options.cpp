@@ -10,7 +10,7 @@
 namespace bounce::bench {
 namespace {
 
-const std::vector<std::string> kMethods = {"multibounce", "iterative", "temporal"};
+const std::vector<std::string> kMethods = {"multibounce", "iterative", "iterative-sparse", "temporal"};
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -35,7 +35,8 @@ std::string methodList() {
 const char* usage() {
   return R"(bench - the accuracy-vs-time sweep of bounce's GI methods
 
-usage: bench [--scene cornell-box|sponza|PATH[,...]] [--methods multibounce,iterative,temporal]
+usage: bench [--scene cornell-box|sponza|PATH[,...]]
+             [--methods multibounce,iterative,iterative-sparse,temporal]
              [--patches N,...] [--rays N,...] [--bounces K,...|inf] [--compression LIST]
              [--samples Q,...] [--blend w,...] [--vertex-gather R,...]
              [--frames N] [--size WxH] [--jobs N] [--quick]

@@ -11,7 +11,7 @@ namespace bounce::bench {
 
 struct Options {
   std::vector<std::string> scenes = {"cornell-box"};  // cornell-box | sponza | glTF path
-  std::vector<std::string> methods = {"multibounce", "iterative", "temporal"};
+  std::vector<std::string> methods = {"multibounce", "iterative", "iterative-sparse", "temporal"};
   std::vector<uint32_t> patches;  // target patch counts; empty: per scene (patchTargets)
   std::vector<uint32_t> rays;     // rays per patch; empty: {256, 1024} ({1024} with --quick)
   std::vector<int> bounces;       // empty: 1 2 3 5 8 inf (quick: 1 3 8 inf); kInfiniteBounces = inf

@@ -68,7 +68,7 @@ std::string html(const std::string& s) {
 
 std::string methodColour(const std::string& m) {
   static const std::map<std::string, std::string> c = {
-      {"multibounce", "#1f77b4"}, {"iterative", "#ff7f0e"}, {"temporal", "#2ca02c"},
+      {"multibounce", "#1f77b4"}, {"iterative", "#ff7f0e"}, {"iterative-sparse", "#d62728"}, {"temporal", "#2ca02c"},
       {"local", "#9467bd"},       {"virtual", "#8c564b"}};
   const auto it = c.find(m);
   return it == c.end() ? "#7f7f7f" : it->second;

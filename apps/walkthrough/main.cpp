@@ -99,10 +99,12 @@ int run(const walkthrough::Options& o) {
   settings.view = o.view;
   settings.shadows.cubeSize = o.shadowCubeSize;  // the other shadow settings keep their defaults
   settings.shadows.mapSize = o.shadowMapSize;
-  settings.gi.method = o.gi == "iterative"  ? passes::GiMethod::Iterative
+  const bool iterative = o.gi == "iterative" || o.gi == "iterative-sparse";
+  settings.gi.method = iterative            ? passes::GiMethod::Iterative
                       : o.gi == "temporal" ? passes::GiMethod::Temporal
                                            : passes::GiMethod::MultiBounce;
   settings.gi.iterativeBounces = o.iterativeBounces;
+  settings.gi.iterativeSparse = o.gi == "iterative-sparse";
   settings.gi.temporal.samples = o.samples;
   settings.gi.temporal.blend = o.blend;
   std::optional<bake::Bake> baked;
@@ -128,7 +130,7 @@ int run(const walkthrough::Options& o) {
     baked = bake::loadOrBake(file, scene, bp, &renderScene, progress, nullptr, o.rebake);
     bar.finish();
     std::printf("gi: %zu patches, %s, %.0f ms to load or bake\n", baked->patches.size(),
-                o.gi == "iterative" ? ("iterative, " + std::to_string(o.iterativeBounces) + " bounces per frame").c_str()
+                iterative ? (o.gi + ", " + std::to_string(o.iterativeBounces) + " bounces per frame").c_str()
                 : o.gi == "temporal"
                     ? ("temporal, " + std::to_string(o.samples) + " samples per patch, blend " +
                        std::to_string(o.blend).substr(0, 5) + ", " + bake::bouncesName(bp.bounces) + " bounces, " +

@@ -29,7 +29,7 @@ usage: walkthrough [options]
   --shadow-size C,M    shadow cube face and 2D map sizes (default 1024,4096)
   --gi MODE            indirect light: multibounce (default; one gather with the baked
                        multi-bounce matrix), iterative (classic: K products with F per
-                       frame), temporal (Q alias-table samples of the matrix per patch per
+                       frame), iterative-sparse (the same over F's non-zeros), temporal (Q alias-table samples of the matrix per patch per
                        frame, blended over frames), off (no bake, no GI passes)
   --bake FILE          bake file (default bake/<scene name>.bounce-bake); made when missing,
                        stale or corrupt, reused otherwise
@@ -42,7 +42,7 @@ usage: walkthrough [options]
   --compression C      matrix storage: block16 (default), block8 or none (dense fp32)
   --drop-budget F      largest share of a patch's light that dropped near-empty blocks may
                        carry, 0..0.05 (default 0: every block is kept; see README)
-  --iterative-bounces K  bounces per frame of --gi iterative (default 3)
+  --iterative-bounces K  bounces per frame of --gi iterative[-sparse] (default 3)
   --samples Q          samples per patch per frame of --gi temporal, 1..256 (default 32)
   --blend W            history weight of --gi temporal, 0..0.999 (default 0.9): the estimate
                        settles over 1/(1-W) frames after a light change, then GI stops
@@ -99,8 +99,9 @@ Options parseOptions(const std::vector<std::string>& args) {
     else if (a == "--test-window-events") o.testWindowEvents = true;
     else if (a == "--gi") {
       o.gi = value();
-      if (o.gi != "multibounce" && o.gi != "iterative" && o.gi != "temporal" && o.gi != "off")
-        throw Error("--gi " + o.gi + ": use multibounce, iterative, temporal or off");
+      if (o.gi != "multibounce" && o.gi != "iterative" && o.gi != "iterative-sparse" && o.gi != "temporal" &&
+          o.gi != "off")
+        throw Error("--gi " + o.gi + ": use multibounce, iterative, iterative-sparse, temporal or off");
     } else if (a == "--bake") o.bakeFile = value();
     else if (a == "--rebake") o.rebake = true;
     else if (a == "--patches") o.patches = number<uint32_t>(a, value(), 1, 1000000);

@@ -16,6 +16,7 @@ test -s "$json"
 for key in '"bounce_version"' '"device"' '"cpu"' '"records"' '"summary"' '"method": "multibounce"' \
     '"method": "iterative"' '"gi_ms"' '"frame_ms"' '"pass_ms"' '"gi bounce 3"' '"gi_bytes"' '"bake_s"' \
     '"rel_error_mean"' '"rel_error_energy"' '"compression_ratio_inf"' '"iterative_k3_over_multibounce_k3"' \
+    '"method": "iterative-sparse"' '"iterative_sparse_gather_k3_over_multibounce_gather_k3"' '"form_factor_entries"' \
     '"bounces": "inf"' '"ssim"' '"ssim_indirect"' '"psnr"' '"rel_mse"' '"ssim_direct"' '"pareto": true' \
     '"references"' '"method": "temporal"' '"lag_frames"' '"flicker"' '"multibounce_over_temporal_q32"' '"gather_over_temporal_q32"' '"flicker_forced"'; do
   grep -q "$key" "$json" || { echo "bench.json lacks $key"; exit 1; }
@@ -25,9 +26,17 @@ python3 - "$json" <<'PY'
 import json, sys
 doc = json.load(open(sys.argv[1]))
 recs = doc["records"]
-# K 1,3,8,inf x (block16, none) + iterative K 1,3,8 + temporal Q 8, 32 (on block16 K=inf)
-# + the vertex gather on block16 K=inf
-assert len(recs) == 14, len(recs)
+# K 1,3,8,inf x (block16, none) + iterative K 1,3,8 (dense and sparse F) + temporal Q 8, 32
+# (on block16 K=inf) + the vertex gather on block16 K=inf
+assert len(recs) == 17, len(recs)
+# The classic gather over F's non-zeros computes what the dense one does: the same images.
+dense = {r["params"]["bounces"]: r for r in recs if r["method"] == "iterative"}
+sparse = {r["params"]["bounces"]: r for r in recs if r["method"] == "iterative-sparse"}
+assert sorted(dense) == sorted(sparse) == [1, 3, 8], (sorted(dense), sorted(sparse))
+for k in dense:
+    assert abs(dense[k]["ssim"] - sparse[k]["ssim"]) < 1e-4, (k, dense[k]["ssim"], sparse[k]["ssim"])
+    assert sparse[k]["gi_bytes"] < dense[k]["gi_bytes"] and sparse[k]["form_factor_entries"] > 0
+    assert "gi bounce %d" % k in sparse[k]["pass_ms"]
 vg = [r for r in recs if r["params"].get("vertex_gather_rays") == 32]
 assert len(vg) == 1 and vg[0]["params"]["bounces"] == "inf" and vg[0]["params"]["compression"] == "block16", vg
 assert "gi vertex gather" in vg[0]["pass_ms"] and "gi spread" not in vg[0]["pass_ms"], vg[0]["pass_ms"]
@@ -62,7 +71,7 @@ for a in front:   # no Pareto record is dominated by another record
 PY
 csv="$out/bench.csv"
 head -1 "$csv" | grep -q '^scene,method,patches,.*,gi_ms,frame_ms,gi_bytes,.*,ssim,.*,ssim_indirect,'
-test "$(wc -l < "$csv")" -eq 15
+test "$(wc -l < "$csv")" -eq 18
 html="$out/report/index.html"
 for key in '<svg' 'Pareto front' 'full image SSIM' 'indirect-only SSIM' 'reference.png' '_error.png' '<table'; do
   grep -q "$key" "$html" || { echo "index.html lacks $key"; exit 1; }

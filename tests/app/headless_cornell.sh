@@ -42,6 +42,15 @@ if grep -q "^gi gather" "$out/temporal.txt"; then echo "--gi temporal ran the ga
 for pass in "gi inject" "gi temporal" "gi spread"; do
   grep -E "^$pass +5 " "$out/temporal-light.txt" || { echo "temporal GI, moving light: '$pass' did not run 5 times"; exit 1; }
 done
+# The classic gather over F's non-zeros, 3 bounces per frame, with validation: its passes run
+# once under the static light and the gather does not.
+"$wt" --headless --validation --frames 3 --size 64x64 --patches 256 --rays 256 --bake "$out/cornell.bounce-bake" \
+  --gi iterative-sparse --iterative-bounces 3 --camera-path "$path" --out "$out/sparse" 2>&1 | tee "$out/sparse.txt"
+grep -q "iterative-sparse, 3 bounces per frame" "$out/sparse.txt"
+for pass in "gi inject" "gi bounce 1" "gi bounce 3" "gi spread"; do
+  grep -E "^$pass +1 " "$out/sparse.txt" || { echo "--gi iterative-sparse: '$pass' did not run once"; exit 1; }
+done
+if grep -q "^gi gather" "$out/sparse.txt"; then echo "--gi iterative-sparse ran the gather"; exit 1; fi
 # Without GI: no bake, no GI passes.
 "$wt" --headless --frames 2 --size 64x64 --gi off --out "$out/nogi" | tee "$out/nogi.txt"
 if grep -q "^gi " "$out/nogi.txt"; then echo "--gi off ran GI passes"; exit 1; fi

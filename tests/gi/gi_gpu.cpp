@@ -147,6 +147,37 @@ TEST_F(GiGpu, IterativeBouncesEqualDoubleReference) {
   }
 }
 
+// The classic gather over F's non-zeros (CSR): the double reference within 1e-4, the dense
+// classic gather within float rounding, and the same bit for bit in chunks of small views
+// (16 KiB: several chunks of whole rows) as in one.
+TEST_F(GiGpu, SparseIterativeBouncesEqualDoubleReference) {
+  const Baked& b = cornellBake(bake::Compression::Block16);
+  EXPECT_GT(b.bake.formFactors.nonZeros() * 8, 2 * 16 * 1024u);  // so the chunked run has several chunks
+  for (int k : {1, 3, 8}) {
+    passes::RendererSettings dense, sparse, chunked;
+    dense.gi.method = sparse.gi.method = chunked.gi.method = passes::GiMethod::Iterative;
+    dense.gi.iterativeBounces = sparse.gi.iterativeBounces = chunked.gi.iterativeBounces = k;
+    sparse.gi.iterativeSparse = chunked.gi.iterativeSparse = true;
+    chunked.gi.maxBindingBytes = 16 * 1024;
+    passes::Renderer rd(ctx(), b.render, dense, &b.bake), rs(ctx(), b.render, sparse, &b.bake),
+        rc(ctx(), b.render, chunked, &b.bake);
+    for (passes::Renderer* r : {&rd, &rs, &rc}) r->renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+    EXPECT_TRUE(hasPass(rs.plan(), "gi bounce " + std::to_string(k)));
+    const std::vector<glm::vec3> b0 = rs.radiosity()->readPrimary(), h = rs.radiosity()->readIrradiance();
+    ASSERT_TRUE(allFinite(h));
+    const std::vector<glm::dvec3> expected = bake::referenceIndirect(b.bake.formFactors, albedos(b.bake), b0, k);
+    EXPECT_LT(worstRelative(h, expected), 1e-4) << k << " bounces";
+    const std::vector<glm::vec3> hd = rd.radiosity()->readIrradiance();
+    std::vector<glm::dvec3> hdd(hd.begin(), hd.end());
+    EXPECT_LT(worstRelative(h, hdd), 1e-5) << k << " bounces, against the dense F";
+    const std::vector<glm::vec3> hc = rc.radiosity()->readIrradiance();
+    ASSERT_EQ(h.size(), hc.size());
+    for (size_t i = 0; i < h.size(); ++i) ASSERT_EQ(h[i], hc[i]) << k << " bounces, patch " << i;
+    // The sparse F holds 8 bytes per non-zero, far less than the dense rows.
+    EXPECT_LT(rs.radiosity()->bytes(), rd.radiosity()->bytes());
+  }
+}
+
 // The stated bound of the compressed matrix (README) for the Cornell Box, whose saturated
 // walls are the format's hardest case: mean relative error of the indirect light per patch
 // against the exact infinite-bounce solution below 5 % at this coarse 411-patch bake
