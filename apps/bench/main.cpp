@@ -26,6 +26,7 @@
 #include "apps/bench/report.h"
 #include "apps/common/progress_bar.h"
 #include "engine/bake/bake.h"
+#include "engine/bake/reference.h"
 #include "engine/error.h"
 #include "engine/image/image_io.h"
 #include "engine/metrics/metrics.h"
@@ -426,6 +427,12 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       direct.direct = plain.renderOffscreen(f, s.extent, true).hdr;
     }
 
+    // The uncompressed light H = T x of the largest K per ray count (the scene's B0, a random
+    // B0): after the ray counts, each is compared with the largest one's (form_factor_noise).
+    std::map<uint32_t, std::array<std::vector<glm::dvec3>, 2>> lightByRays;
+    const int largestK = *std::max_element(o.bounces.begin(), o.bounces.end(), [](int a, int c) {
+      return (a < 0 ? 1000 : a) < (c < 0 ? 1000 : c);
+    });
     for (uint32_t rays : o.rays) {
       bake::Bake b;
       b.params.patches = patchOptions;
@@ -449,9 +456,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       std::vector<glm::vec3> b0;  // the scene's primary radiosity, from the first GPU run
       // What the temporal method samples: the block16 matrix of the largest K (inf first), and
       // its exact gather at the scene's lights.
-      const int temporalK = *std::max_element(o.bounces.begin(), o.bounces.end(), [](int a, int c) {
-        return (a < 0 ? 1000 : a) < (c < 0 ? 1000 : c);
-      });
+      const int temporalK = largestK;
       bake::CompressedMatrix temporalMatrix;
       std::vector<glm::vec3> temporalExact;
       // GI passes; gather passes alone (iterative: the dense F, sparse: its non-zeros)
@@ -582,6 +587,13 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             b.params.vertexGather = {};
           }
         }
+        if (K == temporalK && !b0.empty()) {
+          std::mt19937 rng(7);  // the random B0 of the compression error
+          std::uniform_real_distribution<float> u(0.0f, 1.0f);
+          std::vector<glm::vec3> random(n);
+          for (glm::vec3& v : random) v = {u(rng), u(rng), u(rng)};
+          lightByRays[rays] = {bake::multiply(T[0], b0), bake::multiply(T[0], random)};
+        }
         // The classic gather: K products with the dense F per frame, or with F's non-zeros alone.
         for (const bool sparse : {false, true}) {
           const char* method = sparse ? "iterative-sparse" : "iterative";
@@ -661,6 +673,25 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       out["summary"].push_back(sum);
       save(o, out);
     }
+    // The form factors' Monte Carlo noise: the uncompressed light of each ray count against
+    // the largest ray count's (itself noisy, less so), per patch as the compression error.
+    if (lightByRays.size() > 1) {
+      const auto& [maxRays, best] = *lightByRays.rbegin();
+      for (const auto& [rays, light] : lightByRays) {
+        if (rays == maxRays) continue;
+        const bake::CompressionError es = bake::compareLight(light[0], best[0]);
+        const bake::CompressionError er = bake::compareLight(light[1], best[1]);
+        json rec = {{"scene", s.label}, {"patches", n}, {"rays_per_patch", rays}, {"against_rays", maxRays},
+                    {"bounces", largestK < 0 ? json("inf") : json(largestK)}};
+        rec["scene_light"] = {{"mean", es.mean}, {"mean_lit", es.meanLit}, {"energy", es.energy}};
+        rec["random_light"] = {{"mean", er.mean}, {"mean_lit", er.meanLit}, {"energy", er.energy}};
+        std::printf("  form-factor noise, %u rays against %u: scene light %.2f %% per patch (lit %.2f %%, "
+                    "light-weighted %.2f %%), random B0 %.2f %%\n",
+                    rays, maxRays, 100 * es.mean, 100 * es.meanLit, 100 * es.energy, 100 * er.mean);
+        out["form_factor_noise"].push_back(rec);
+      }
+      save(o, out);
+    }
   }
 }
 
@@ -675,6 +706,7 @@ int run(const Options& o) {
   out["records"] = json::array();
   out["summary"] = json::array();
   out["references"] = json::object();
+  out["form_factor_noise"] = json::array();
 
   cli::ProgressBar bar(stderr);  // stages report from worker threads: the bar is thread-safe
   bake::Progress progress;

@@ -101,6 +101,10 @@ struct CompressionError {
 // their relative errors dominate `mean`; meanLit leaves them out.)
 CompressionError measureCompressionError(const CompressedMatrix& compressed, const DenseRGB& exact,
                                          const std::vector<std::vector<glm::vec3>>& inputs);
+// The same measure of one approximate result against an exact one (one input); throws
+// bounce::Error for vectors of different sizes. Also what the bench uses to compare the
+// light of two form-factor ray counts (their Monte Carlo noise).
+CompressionError compareLight(const std::vector<glm::dvec3>& approx, const std::vector<glm::dvec3>& exact);
 // The measure over all the parts' patches and inputs together, as if measured at once.
 CompressionError mergeCompressionErrors(const std::vector<CompressionError>& parts);
 

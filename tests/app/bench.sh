@@ -96,6 +96,20 @@ ref = json.load(open(sys.argv[1]))["references"]["cornell-box"]
 assert ref["spp"] == 12 and ref["rendered_spp"] == 4 and ref["half_spp"] == 6, ref
 assert 0.0 < ref["self_ssim_half"] < 0.99, ref   # two 6-spp halves: noisy, never identical
 PY
+# The form factors' noise: the light of fewer rays against the most rays' falls as rays grow.
+"$bench" --scene cornell-box --patches 200 --rays 64,256,1024 --bounces inf --compression none --methods multibounce \
+  --no-reference --frames 1 --size 32x32 --json "$out/noise.json" | tee "$out/noise.txt"
+grep -q "form-factor noise, 64 rays against 1024" "$out/noise.txt"
+python3 - "$out/noise.json" <<'PY'
+import json, sys
+noise = {r["rays_per_patch"]: r for r in json.load(open(sys.argv[1]))["form_factor_noise"]}
+assert sorted(noise) == [64, 256], sorted(noise)
+for r in noise.values():
+    assert r["against_rays"] == 1024 and r["bounces"] == "inf", r
+    assert 0 < r["scene_light"]["mean"] < 1 and 0 < r["random_light"]["mean"] < 1, r
+assert noise[64]["scene_light"]["mean"] > 1.3 * noise[256]["scene_light"]["mean"], noise
+assert noise[64]["random_light"]["mean"] > 1.3 * noise[256]["random_light"]["mean"], noise
+PY
 if "$bench" --scene cornell-box --methods frobnicate --json "$out/x.json" 2> "$out/err.txt"; then
   echo "an unknown method was accepted"; exit 1
 fi
