@@ -340,6 +340,20 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
   }
 }
 
+GiChoice chooseGi(const bake::Bake& bake) {
+  GiChoice c;
+  c.gatherBytes = bake.params.compression == bake::Compression::None ? bake.dense.bytes() : bake.matrix.bytes();
+  const int K = bake.params.bounces;
+  if (K == bake::kInfiniteBounces || K < 1) return c;
+  c.sparseBytes = uint64_t(K) * bake.formFactors.nonZeros() * 8;
+  if (c.sparseBytes < c.gatherBytes) {
+    c.method = GiMethod::Iterative;
+    c.iterativeSparse = true;
+    c.iterativeBounces = K;
+  }
+  return c;
+}
+
 VkBufferView RadiosityPasses::texelView(const vk::Context& ctx, VkBuffer buffer, VkFormat format, VkDeviceSize offset,
                                         VkDeviceSize range) {
   VkBufferViewCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};

@@ -45,6 +45,19 @@ struct RadiosityOptions {
   uint64_t maxBindingBytes = 0;
 };
 
+// What `--gi auto` (the walkthrough's default) runs for a bake: of the two ways to light its
+// K bounces alike (up to the matrix's compression), the one that reads fewer bytes per frame.
+// The multi-bounce gather reads the matrix once; the classic gather over F's non-zeros reads
+// F (8 bytes a non-zero) K times, and wins where F is sparse and K small (ray-cast form
+// factors in an occluded scene: Sponza at K = 3). Infinite bounces: always the gather.
+struct GiChoice {
+  GiMethod method = GiMethod::MultiBounce;
+  bool iterativeSparse = false;
+  int iterativeBounces = 0;                  // the bake's K, where the classic gather is chosen
+  uint64_t gatherBytes = 0, sparseBytes = 0;  // per frame: the matrix, K x F's non-zeros
+};
+GiChoice chooseGi(const bake::Bake& bake);
+
 // Temporal radiosity as its own frame-graph node pair (engine/bake/temporal.h has the method
 // and its CPU reference): "gi temporal prep" (the change of B0, this frame's blend a and
 // y = B0 - (1 - a) B0_prev) and "gi temporal" (Q samples per patch of the compressed matrix

@@ -129,9 +129,21 @@ int run(const walkthrough::Options& o) {
     progress.report = [&bar](const std::string& stage, double f) { bar.report(stage, f); };
     baked = bake::loadOrBake(file, scene, bp, &renderScene, progress, nullptr, o.rebake);
     bar.finish();
+    if (o.gi == "auto") {
+      const passes::GiChoice c = passes::chooseGi(*baked);
+      settings.gi.method = c.method;
+      settings.gi.iterativeSparse = c.iterativeSparse;
+      if (c.iterativeSparse) settings.gi.iterativeBounces = c.iterativeBounces;
+      if (c.sparseBytes)
+        std::printf("gi auto: %s (per frame: the matrix %.2f MB, F's non-zeros %.2f MB over %d bounces)\n",
+                    c.iterativeSparse ? "iterative-sparse" : "multibounce", double(c.gatherBytes) / 1e6,
+                    double(c.sparseBytes) / 1e6, bp.bounces);
+    }
     std::printf("gi: %zu patches, %s, %.0f ms to load or bake\n", baked->patches.size(),
-                iterative ? (o.gi + ", " + std::to_string(o.iterativeBounces) + " bounces per frame").c_str()
-                : o.gi == "temporal"
+                settings.gi.method == passes::GiMethod::Iterative
+                    ? (std::string(settings.gi.iterativeSparse ? "iterative-sparse" : "iterative") + ", " +
+                       std::to_string(settings.gi.iterativeBounces) + " bounces per frame").c_str()
+                : settings.gi.method == passes::GiMethod::Temporal
                     ? ("temporal, " + std::to_string(o.samples) + " samples per patch, blend " +
                        std::to_string(o.blend).substr(0, 5) + ", " + bake::bouncesName(bp.bounces) + " bounces, " +
                        o.compression).c_str()

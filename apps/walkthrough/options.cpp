@@ -27,9 +27,11 @@ usage: walkthrough [options]
   --view NAME          OpenColorIO view: Standard, ACES or Raw (default Standard)
   --no-indirect        start with indirect light off (key I toggles it in a window)
   --shadow-size C,M    shadow cube face and 2D map sizes (default 1024,4096)
-  --gi MODE            indirect light: multibounce (default; one gather with the baked
-                       multi-bounce matrix), iterative (classic: K products with F per
-                       frame), iterative-sparse (the same over F's non-zeros), temporal (Q alias-table samples of the matrix per patch per
+  --gi MODE            indirect light: auto (default: multibounce, or for finite --bounces
+                       iterative-sparse where it reads fewer bytes per frame), multibounce
+                       (one gather with the baked multi-bounce matrix), iterative (classic:
+                       K products with F per frame), iterative-sparse (the same over F's
+                       non-zeros), temporal (Q alias-table samples of the matrix per patch per
                        frame, blended over frames), off (no bake, no GI passes)
   --bake FILE          bake file (default bake/<scene name>.bounce-bake); made when missing,
                        stale or corrupt, reused otherwise
@@ -99,9 +101,9 @@ Options parseOptions(const std::vector<std::string>& args) {
     else if (a == "--test-window-events") o.testWindowEvents = true;
     else if (a == "--gi") {
       o.gi = value();
-      if (o.gi != "multibounce" && o.gi != "iterative" && o.gi != "iterative-sparse" && o.gi != "temporal" &&
-          o.gi != "off")
-        throw Error("--gi " + o.gi + ": use multibounce, iterative, iterative-sparse, temporal or off");
+      if (o.gi != "auto" && o.gi != "multibounce" && o.gi != "iterative" && o.gi != "iterative-sparse" &&
+          o.gi != "temporal" && o.gi != "off")
+        throw Error("--gi " + o.gi + ": use auto, multibounce, iterative, iterative-sparse, temporal or off");
     } else if (a == "--bake") o.bakeFile = value();
     else if (a == "--rebake") o.rebake = true;
     else if (a == "--patches") o.patches = number<uint32_t>(a, value(), 1, 1000000);

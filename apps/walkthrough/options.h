@@ -31,7 +31,7 @@ struct Options {
   bool indirect = true;
   uint32_t shadowCubeSize = 1024, shadowMapSize = 4096;  // passes::ShadowSettings defaults
   // Radiosity GI (issue 3): method, bake file and bake parameters.
-  std::string gi = "multibounce";    // multibounce | iterative | temporal | off
+  std::string gi = "auto";  // auto | multibounce | iterative | iterative-sparse | temporal | off
   std::filesystem::path bakeFile;    // default: bake/<scene file stem>.bounce-bake
   bool rebake = false;
   uint32_t patches = 1024;           // target patch count (when patchSize is 0)

@@ -51,6 +51,13 @@ for pass in "gi inject" "gi bounce 1" "gi bounce 3" "gi spread"; do
   grep -E "^$pass +1 " "$out/sparse.txt" || { echo "--gi iterative-sparse: '$pass' did not run once"; exit 1; }
 done
 if grep -q "^gi gather" "$out/sparse.txt"; then echo "--gi iterative-sparse ran the gather"; exit 1; fi
+# --gi auto (the default) with one bounce and few rays per patch: F's non-zeros weigh less
+# than the matrix, so the classic gather over them runs, not the gather.
+"$wt" --headless --validation --frames 2 --size 64x64 --patches 1024 --rays 64 --bounces 1 \
+  --bake "$out/cornell-k1.bounce-bake" --camera-path "$path" --out "$out/auto" 2>&1 | tee "$out/auto.txt"
+grep -q "gi auto: iterative-sparse" "$out/auto.txt"
+grep -E "^gi bounce 1 +1 " "$out/auto.txt" || { echo "--gi auto: 'gi bounce 1' did not run once"; exit 1; }
+if grep -q "^gi gather" "$out/auto.txt"; then echo "--gi auto ran the gather where F is cheaper"; exit 1; fi
 # Without GI: no bake, no GI passes.
 "$wt" --headless --frames 2 --size 64x64 --gi off --out "$out/nogi" | tee "$out/nogi.txt"
 if grep -q "^gi " "$out/nogi.txt"; then echo "--gi off ran GI passes"; exit 1; fi

@@ -178,6 +178,38 @@ TEST_F(GiGpu, SparseIterativeBouncesEqualDoubleReference) {
   }
 }
 
+// --gi auto: the classic gather over F's non-zeros where K x 8 bytes a non-zero is less than
+// the matrix, else (and always for infinite bounces) the multi-bounce gather.
+TEST(GiChoice, FewerBytesPerFrameDecide) {
+  bake::Bake b;
+  b.params.compression = bake::Compression::Block16;
+  b.matrix.blockData.assign(1000, 0);  // 4000 bytes
+  b.formFactors.value.assign(100, 0.5f);
+  b.formFactors.column.assign(100, 0);
+  b.params.bounces = 3;  // 2400 bytes of F per frame
+  passes::GiChoice c = passes::chooseGi(b);
+  EXPECT_EQ(c.method, passes::GiMethod::Iterative);
+  EXPECT_TRUE(c.iterativeSparse);
+  EXPECT_EQ(c.iterativeBounces, 3);
+  EXPECT_EQ(c.sparseBytes, 2400u);
+  EXPECT_EQ(c.gatherBytes, b.matrix.bytes());
+  b.params.bounces = 5;  // 4000 bytes: not fewer
+  c = passes::chooseGi(b);
+  EXPECT_EQ(c.method, passes::GiMethod::MultiBounce);
+  EXPECT_FALSE(c.iterativeSparse);
+  b.params.bounces = bake::kInfiniteBounces;
+  c = passes::chooseGi(b);
+  EXPECT_EQ(c.method, passes::GiMethod::MultiBounce);
+  EXPECT_EQ(c.sparseBytes, 0u);
+  // A dense matrix weighs its fp32 RGB entries.
+  b.params.compression = bake::Compression::None;
+  b.params.bounces = 8;
+  b.dense.n = 10;  // 1200 bytes, less than 6400
+  c = passes::chooseGi(b);
+  EXPECT_EQ(c.method, passes::GiMethod::MultiBounce);
+  EXPECT_EQ(c.gatherBytes, 1200u);
+}
+
 // The stated bound of the compressed matrix (README) for the Cornell Box, whose saturated
 // walls are the format's hardest case: mean relative error of the indirect light per patch
 // against the exact infinite-bounce solution below 5 % at this coarse 411-patch bake
