@@ -8,6 +8,7 @@
 #include "engine/vk/context.h"
 #include "gi_bounce_comp.spv.h"
 #include "gi_bounce_sparse_comp.spv.h"
+#include "gi_first_bounce_comp.spv.h"
 #include "gi_gather_comp.spv.h"
 #include "gi_gather_dense_comp.spv.h"
 #include "gi_gather_wide_comp.spv.h"
@@ -231,19 +232,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
     if (F.rows != n_ || F.rowStart.size() != size_t(n_) + 1)
       throw Error("radiosity: the bake's form factors do not match its patches");
     if (options_.iterativeSparse) {
-      // F's non-zeros: (column, value bits) per entry, read through RG32UI views per row chunk.
-      if (F.column.size() != F.value.size() || F.rowStart.back() != F.value.size() ||
-          F.value.size() > std::numeric_limits<uint32_t>::max())
-        throw Error("radiosity: the bake's form factors have inconsistent sparse rows");
-      std::vector<uint32_t> entries(std::max<size_t>(2 * F.value.size(), 2), 0);
-      for (size_t k = 0; k < F.value.size(); ++k) {
-        entries[2 * k] = F.column[k];
-        std::memcpy(&entries[2 * k + 1], &F.value[k], 4);
-      }
-      dense_[0] = storage(ctx, entries, "gi form factors", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-      sparseStart_ = storage(ctx, std::vector<uint32_t>(F.rowStart.begin(), F.rowStart.end()), "gi form factor rows");
-      chunks_ = sparseRowChunks(F.rowStart, 8, "form factors");
-      dataViews_ = chunkViews(ctx, chunks_, dense_[0], VK_FORMAT_R32G32_UINT);
+      uploadFormFactors(ctx, F);
       bounceSparse_ = vk::createComputePipeline(
           ctx, spv_gi_bounce_sparse_comp,
           computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
@@ -277,8 +266,20 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       pingViews_[k] = texelView(ctx, ping_[k].buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, ping_[k].size);
     }
   }
+  // A compressed matrix without its first bounce (its blocks encode T - F): gi first bounce
+  // adds F B0 from F's non-zeros after the gather or the temporal estimate.
+  if (options_.method != GiMethod::Iterative && bake.params.compression != bake::Compression::None &&
+      bake.matrix.firstBounceSeparate) {
+    firstBounceSeparate_ = true;
+    uploadFormFactors(ctx, bake.formFactors);
+    firstBounce_ = vk::createComputePipeline(
+        ctx, spv_gi_first_bounce_comp,
+        computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+        sizeof(gpu::GiPush), "gi first bounce");
+  }
   primary_ = zeroed(ctx, VkDeviceSize(rowsForB0) * 16, "gi primary radiosity", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-  if (options_.method == GiMethod::Iterative)
+  if (options_.method == GiMethod::Iterative || firstBounceSeparate_)
     primaryView_ = texelView(ctx, primary_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, primary_.size);
   // H: the spread reads it from a uniform buffer (all 64 KiB of the shader's array) where it fits.
   irradiance_ = patchVectorBuffer(ctx, padded_, uniformH_, "gi patch irradiance");
@@ -338,6 +339,22 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
                          VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
         sizeof(gpu::GiPush), "gi vertex gather");
   }
+}
+
+void RadiosityPasses::uploadFormFactors(const vk::Context& ctx, const bake::SparseMatrix& F) {
+  if (F.rows != n_ || F.rowStart.size() != size_t(n_) + 1 || F.column.size() != F.value.size() ||
+      F.rowStart.back() != F.value.size() || F.value.size() > std::numeric_limits<uint32_t>::max())
+    throw Error("radiosity: the bake's form factors have inconsistent sparse rows");
+  std::vector<uint32_t> entries(std::max<size_t>(2 * F.value.size(), 2), 0);
+  for (size_t k = 0; k < F.value.size(); ++k) {
+    if (F.column[k] >= n_) throw Error("radiosity: a form factor in column " + std::to_string(F.column[k]));
+    entries[2 * k] = F.column[k];
+    std::memcpy(&entries[2 * k + 1], &F.value[k], 4);
+  }
+  formFactorEntries_ = storage(ctx, entries, "gi form factors", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+  formFactorRows_ = storage(ctx, std::vector<uint32_t>(F.rowStart.begin(), F.rowStart.end()), "gi form factor rows");
+  formFactorChunks_ = sparseRowChunks(F.rowStart, 8, "form factors");
+  formFactorViews_ = chunkViews(ctx, formFactorChunks_, formFactorEntries_, VK_FORMAT_R32G32_UINT);
 }
 
 GiChoice chooseGi(const bake::Bake& bake) {
@@ -428,7 +445,7 @@ VkDeviceSize RadiosityPasses::bytes() const {
   VkDeviceSize total = 0;
   for (const vk::Buffer* b : {&uniforms_, &patches_, &samples_, &weights_, &primary_, &irradiance_, &ping_[0],
                               &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &scaled_, &dense_[0], &dense_[1],
-                              &dense_[2], &sparseStart_, &vertexGatherStart_, &vertexGatherEntries_, &radiosity_})
+                              &dense_[2], &formFactorRows_, &formFactorEntries_, &vertexGatherStart_, &vertexGatherEntries_, &radiosity_})
     if (*b) total += b->size;
   if (temporal_) total += temporal_->bytes();
   return total;
@@ -504,6 +521,7 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
     addGather(graph, compressed_ ? x : b0, h);
   else
     addBounces(graph, patches, b0, h);
+  if (firstBounceSeparate_) addFirstBounce(graph, b0, h);
 
   if (radiosity_) return addVertexGather(graph, b0, h, patches, vertexIndirect);
 
@@ -656,10 +674,12 @@ fg::BufferHandle RadiosityPasses::addVertexGather(fg::Graph& graph, fg::BufferHa
 
 void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle& b0,
                                  fg::BufferHandle& h) {
-  const fg::BufferHandle F = graph.importBuffer("gi form factors", dense_[0].buffer, {dense_[0].size});
-  const fg::BufferHandle starts = options_.iterativeSparse
-                                      ? graph.importBuffer("gi form factor rows", sparseStart_.buffer, {sparseStart_.size})
-                                      : fg::BufferHandle{};
+  const bool sparse = options_.iterativeSparse;
+  const vk::Buffer& fBuffer = sparse ? formFactorEntries_ : dense_[0];
+  const fg::BufferHandle F = graph.importBuffer("gi form factors", fBuffer.buffer, {fBuffer.size});
+  const fg::BufferHandle starts =
+      sparse ? graph.importBuffer("gi form factor rows", formFactorRows_.buffer, {formFactorRows_.size})
+             : fg::BufferHandle{};
   fg::BufferHandle ping[2] = {graph.importBuffer("gi bounce a", ping_[0].buffer, {ping_[0].size}),
                               graph.importBuffer("gi bounce b", ping_[1].buffer, {ping_[1].size})};
   fg::BufferHandle in = b0;
@@ -686,10 +706,12 @@ void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg:
           // also binds its row starts first.
           const VkBufferView in = k == 0 ? primaryView_ : pingViews_[(k - 1) & 1];
           const uint32_t first = options_.iterativeSparse ? 1 : 0;
-          for (const Chunk& c : chunks_) {
+          const std::vector<Chunk>& chunks = options_.iterativeSparse ? formFactorChunks_ : chunks_;
+          const std::vector<VkBufferView>& views = options_.iterativeSparse ? formFactorViews_ : dataViews_;
+          for (const Chunk& c : chunks) {
             vk::DescriptorWrites writes;
             if (options_.iterativeSparse) writes.buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.starts));
-            writes.texelBuffer(first, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, dataViews_[&c - chunks_.data()])
+            writes.texelBuffer(first, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, views[&c - chunks.data()])
                 .texelBuffer(first + 1, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, in)
                 .texelBuffer(first + 2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, primaryView_)
                 .buffer(first + 3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.patches))
@@ -707,6 +729,39 @@ void RadiosityPasses::addBounces(fg::Graph& graph, fg::BufferHandle patches, fg:
     h = pass.h;
     in = out;
   }
+}
+
+void RadiosityPasses::addFirstBounce(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle& h) {
+  struct First {
+    fg::BufferHandle starts, f, b0, h;
+  };
+  const fg::BufferHandle starts =
+      graph.importBuffer("gi form factor rows", formFactorRows_.buffer, {formFactorRows_.size});
+  const fg::BufferHandle F = graph.importBuffer("gi form factors", formFactorEntries_.buffer, {formFactorEntries_.size});
+  const auto& pass = graph.addPass<First>(
+      "gi first bounce",
+      [&](fg::PassBuilder& b, First& d) {
+        d.starts = b.read(starts, fg::Access::StorageReadCompute);
+        d.f = b.read(F, fg::Access::TexelReadCompute);
+        d.b0 = b.read(b0, fg::Access::TexelReadCompute);
+        d.h = b.write(h, fg::Access::StorageReadWriteCompute);  // H += F B0
+      },
+      [this](const First& d, fg::PassContext& pc) {
+        vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, firstBounce_.pipeline);
+        for (const Chunk& c : formFactorChunks_) {
+          vk::DescriptorWrites()
+              .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.starts))
+              .texelBuffer(1, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, formFactorViews_[&c - formFactorChunks_.data()])
+              .texelBuffer(2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, primaryView_)
+              .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
+              .push(ctx_, pc.cmd, firstBounce_);
+          gpu::GiPush push{};
+          push.counts = glm::uvec4(c.rows, c.firstRow, c.firstWord, 0);
+          pushConstants(pc.cmd, firstBounce_, push);
+          vkCmdDispatch(pc.cmd, groups(c.rows), 1, 1);
+        }
+      });
+  h = pass.h;
 }
 
 }  // namespace bounce::passes

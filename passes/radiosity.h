@@ -140,6 +140,9 @@ class RadiosityPasses {
   // x: B0 (dense) or B0 * column colours (compressed, written by gi inject).
   void addGather(fg::Graph& graph, fg::BufferHandle x, fg::BufferHandle& h);
   void addBounces(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle& b0, fg::BufferHandle& h);
+  // H += F B0 where the compressed matrix leaves the first bounce out.
+  void addFirstBounce(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle& h);
+  void uploadFormFactors(const vk::Context& ctx, const bake::SparseMatrix& F);
   fg::BufferHandle addVertexGather(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h, fg::BufferHandle patches,
                                    fg::BufferHandle vertexIndirect);
 
@@ -152,12 +155,17 @@ class RadiosityPasses {
   bool uniformH_ = false;  // the spread reads H from a uniform buffer (gi_spread.comp)  // the compressed gather reads x from a uniform buffer (gi_gather.comp)
   uint32_t blockSize_ = 0;
   float globalScale_ = 1;
-  vk::Pipeline inject_, gather_, gatherDense_, bounce_, bounceSparse_, spread_;
+  vk::Pipeline inject_, gather_, gatherDense_, bounce_, bounceSparse_, firstBounce_, spread_;
   vk::Buffer uniforms_, patches_, samples_, weights_, primary_, irradiance_, ping_[2];
   vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_;  // compressed matrix
   vk::Buffer scaled_;  // per frame: B0 * column colours (gi inject writes it)
   vk::Buffer dense_[3];                                  // dense matrix, or F (iterative) in [0]
-  vk::Buffer sparseStart_;  // iterativeSparse: F's row starts (F's entries in dense_[0], RG32UI)
+  // F's non-zeros (iterativeSparse, or a matrix that leaves the first bounce out): row starts,
+  // entries (column, value bits: RG32UI) and a view of the entries per chunk of whole rows.
+  vk::Buffer formFactorRows_, formFactorEntries_;
+  std::vector<Chunk> formFactorChunks_;
+  std::vector<VkBufferView> formFactorViews_;
+  bool firstBounceSeparate_ = false;
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;
   std::unique_ptr<TemporalGather> temporal_;

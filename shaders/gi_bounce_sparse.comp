@@ -1,11 +1,7 @@
 #version 450
 // One bounce of the classic iterative gather over F's non-zeros alone (CSR), the stronger
 // baseline where F is sparse (R rays per patch leave at most R non-zeros per row):
-// H = F B_in, B_out = B0 + albedo * H, like gi_bounce.comp over the dense F. An entry is
-// (column, float bits of F_ij) in one RG32UI texel; entries, B_in and B0 are read through
-// uniform texel buffers (on lavapipe a texel fetch at addresses that differ between
-// invocations is one vectorised gather, a storage-buffer load a loop over the SIMD lanes).
-// The sum runs over a row's columns in ascending order, as bake::referenceIndirect's does.
+// H = F B_in, B_out = B0 + albedo * H, like gi_bounce.comp over the dense F.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
@@ -22,15 +18,12 @@ layout(set = 0, binding = 6, std430) writeonly buffer Irradiance { vec4 h[]; };
 // counts = (rows of this dispatch, its first row, the first entry its view holds, 0)
 layout(push_constant) uniform Push { GiPush push; };
 
+#include "gi_sparse_row.glsl"
+
 void main() {
   if (gl_GlobalInvocationID.x >= push.counts.x) return;
   uint row = push.counts.y + gl_GlobalInvocationID.x;
-  vec3 sum = vec3(0);
-  int end = int(rowStart[row + 1u] - push.counts.z);
-  for (int k = int(rowStart[row] - push.counts.z); k < end; ++k) {
-    uvec2 e = texelFetch(entries, k).rg;
-    sum += uintBitsToFloat(e.y) * texelFetch(bIn, int(e.x)).rgb;
-  }
+  vec3 sum = sparseRowTimes(row, push.counts.z, bIn);
   h[row] = vec4(sum, 0.0);
   bOut[row] = vec4(texelFetch(b0, int(row)).rgb + patches[row].albedo.rgb * sum, 0.0);
 }

@@ -65,15 +65,17 @@ void printSummary(const bake::Bake& b, const scene::Scene& source) {
   std::printf("reciprocity   error %.4f\n", st.reciprocityError);
   const uint64_t dense = n * n * 3 * sizeof(float);
   const bool compressed = b.params.compression != bake::Compression::None;
-  const uint64_t stored = compressed ? b.matrix.bytes() : b.dense.bytes();
+  const uint64_t stored =
+      compressed ? b.matrix.bytes() + bake::firstBounceBytes(b.matrix, b.formFactors) : b.dense.bytes();
   std::printf("matrix        %s bounces, dense fp32 RGB %s (%llu bytes), stored %s %s (%llu bytes), %.1fx smaller\n",
               bake::bouncesName(b.params.bounces).c_str(), mib(dense).c_str(), (unsigned long long)dense,
               compressed ? bake::compressionName(b.params.compression).c_str() : "uncompressed", mib(stored).c_str(),
               (unsigned long long)stored, stored ? double(dense) / double(stored) : 0.0);
   if (compressed)
-    std::printf("blocks        %llu of %llu stored (%ux%u, drop budget %g)\n", (unsigned long long)b.matrix.blockCount(),
+    std::printf("blocks        %llu of %llu stored (%ux%u, drop budget %g)%s\n", (unsigned long long)b.matrix.blockCount(),
                 (unsigned long long)b.matrix.blockRows * b.matrix.blockRows, b.matrix.blockSize, b.matrix.blockSize,
-                double(b.params.dropBudget));
+                double(b.params.dropBudget),
+                b.matrix.firstBounceSeparate ? ", first bounce gathered from F's non-zeros (counted in stored)" : "");
   std::printf("stages       ");
   double total = 0;
   for (const auto& [stage, seconds] : b.stageSeconds) {

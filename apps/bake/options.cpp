@@ -25,6 +25,9 @@ usage: bake [options]
   --compression C      block16 (default), block8 or none (dense fp32)
   --drop-budget F      largest share of a patch's light that dropped near-empty blocks may
                        carry, 0..0.05 (default 0: every block is kept; see README)
+  --first-bounce M     auto (default), separate or in-matrix: whether the compressed matrix
+                       leaves the first bounce to an exact gather over F's non-zeros (auto:
+                       where they weigh at most a quarter of the blocks; see README)
   --seed N             random seed of the form-factor rays (default 1)
   --jobs N             threads, 1..1024 (default: all cores)
   --out FILE           bake file (default: bake/<scene file name>.bounce-bake)
@@ -49,6 +52,7 @@ bake::BakeParams Options::params() const {
   p.bounces = bounces;
   p.compression = compression;
   p.dropBudget = dropBudget;
+  p.firstBounce = firstBounce;
   return p;
 }
 
@@ -85,6 +89,7 @@ Options parseOptions(const std::vector<std::string>& args) {
       else if (v == "block16") o.compression = bake::Compression::Block16;
       else throw Error("--compression " + v + ": use block16, block8 or none");
     } else if (a == "--drop-budget") o.dropBudget = cli::dropBudget(a, value());
+    else if (a == "--first-bounce") o.firstBounce = cli::firstBounce(a, value());
     else if (a == "--seed") o.seed = number<uint32_t>(a, value(), 0, 0xffffffffu);
     else if (a == "--jobs") o.jobs = number<unsigned>(a, value(), 1, 1024);
     else if (a == "--out") {

@@ -276,7 +276,7 @@ void sweepTemporal(const vk::Context& ctx, SceneRun& s, const scene::Scene& rend
       rec.update(timingJson(t));
       rec["gi_bytes"] = gi.bytes();
       rec["alias_table_bytes"] = gi.temporal()->tableBytes();
-      rec["matrix_bytes"] = b.matrix.bytes();
+      rec["matrix_bytes"] = b.matrix.bytes() + bake::firstBounceBytes(b.matrix, b.formFactors);
       rec["bake_s"]["alias tables"] = tableSeconds;
       rec["settle_frames"] = gi.settleFrames();
       // Steady state at the scene's lights (the measured frames kept blending with a = 1 - w).
@@ -474,21 +474,39 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
         if (forTemporal && std::find(compressions.begin(), compressions.end(), bake::Compression::Block16) ==
                                compressions.end())
           compressions.push_back(bake::Compression::Block16);  // measured, even if not asked for
-        std::vector<std::pair<bake::Compression, float>> formats;  // (compression, drop budget)
+        struct Format {
+          bake::Compression c;
+          float dropBudget;
+          bake::FirstBounce firstBounce;
+        };
+        std::vector<Format> formats;
         for (bake::Compression c : compressions)
-          if (c == bake::Compression::None) formats.emplace_back(c, 0.0f);
-          else for (float d : o.dropBudgets) formats.emplace_back(c, d);
-        for (const auto& [c, dropBudget] : formats) {
-          // The first drop budget's records feed the summaries, the temporal method and the
-          // vertex gather.
-          const bool first = c == bake::Compression::None || dropBudget == o.dropBudgets.front();
+          if (c == bake::Compression::None) formats.push_back({c, 0.0f, bake::FirstBounce::InMatrix});
+          else
+            for (float d : o.dropBudgets)
+              for (bake::FirstBounce f : o.firstBounces) formats.push_back({c, d, f});
+        for (const auto& [c, dropBudget, firstBounce] : formats) {
+          // The first drop budget's and first-bounce mode's records feed the summaries, the
+          // temporal method and the vertex gather.
+          const bool first = c == bake::Compression::None ||
+                             (dropBudget == o.dropBudgets.front() && firstBounce == o.firstBounces.front());
           b.params.bounces = K;
           b.params.compression = c;
           b.params.dropBudget = dropBudget;
+          b.params.firstBounce = c == bake::Compression::None ? bake::FirstBounce::Auto : firstBounce;
           double compressSeconds = 0;
           if (c != bake::Compression::None) {
             t0 = seconds();
-            b.matrix = bake::compressMatrix(T[0], c == bake::Compression::Block8 ? 8 : 16, o.jobs, dropBudget);
+            const uint32_t blockSize = c == bake::Compression::Block8 ? 8 : 16;
+            const bool separate = bake::separatesFirstBounce(firstBounce, K, b.formFactors, T[0], blockSize);
+            if (separate) {
+              bake::DenseRGB rest = T[0];
+              bake::subtractFirstBounce(rest, b.formFactors);
+              b.matrix = bake::compressMatrix(rest, blockSize, o.jobs, dropBudget);
+            } else {
+              b.matrix = bake::compressMatrix(T[0], blockSize, o.jobs, dropBudget);
+            }
+            b.matrix.firstBounceSeparate = separate;
             compressSeconds = seconds() - t0;
             b.dense = {};
           } else {
@@ -512,6 +530,8 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
           rec["matrix_bytes_dense_rgb_fp32"] = T[0].bytes();
           if (c != bake::Compression::None) {
             rec["params"]["drop_budget"] = dropBudget;
+            rec["params"]["first_bounce"] = bake::firstBounceName(firstBounce);
+            rec["first_bounce_separate"] = b.matrix.firstBounceSeparate;
             rec["matrix_blocks"] = b.matrix.blockCount();
             rec["matrix_blocks_full"] = uint64_t(b.matrix.blockRows) * b.matrix.blockRows;
             rec["bake_s"]["compression"] = compressSeconds;
@@ -520,8 +540,9 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             std::vector<glm::vec3> random(n);
             for (glm::vec3& v : random) v = {u(rng), u(rng), u(rng)};
             // Per input - the scene's B0 (sunlight leaves many patches dark) and random - and both.
-            const bake::CompressionError es = bake::measureCompressionError(b.matrix, T[0], {b0});
-            const bake::CompressionError er = bake::measureCompressionError(b.matrix, T[0], {random});
+            const bake::CompressionError es = bake::measureCompressionError(b.matrix, T[0], {b0}, &b.formFactors);
+            const bake::CompressionError er =
+                bake::measureCompressionError(b.matrix, T[0], {random}, &b.formFactors);
             const bake::CompressionError e = bake::mergeCompressionErrors({es, er});
             rec["rel_error_mean"] = e.mean;
             rec["rel_error_max"] = e.max;
@@ -533,9 +554,10 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             };
             rec["rel_error_scene"] = fields(es);
             rec["rel_error_random"] = fields(er);
-            rec["matrix_bytes"] = b.matrix.bytes();
+            // With the first bounce outside, F's entries beside the blocks are part of its cost.
+            rec["matrix_bytes"] = b.matrix.bytes() + bake::firstBounceBytes(b.matrix, b.formFactors);
             if (K == bake::kInfiniteBounces && c == bake::Compression::Block16 && first) {
-              denseBytes = double(T[0].bytes()), compressedBytes = double(b.matrix.bytes());
+              denseBytes = double(T[0].bytes()), compressedBytes = rec["matrix_bytes"].get<double>();
               errMean = e.mean, errMax = e.max, errEnergy = e.energy, errMeanLit = e.meanLit;
             }
             if (c == bake::Compression::Block16 && first) mbMs[K] = t.giMs, mbGatherMs[K] = gatherPassMs(rec);
@@ -549,8 +571,9 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
           }
           std::printf("  multibounce K=%-3s %-7s", bake::bouncesName(K).c_str(), bake::compressionName(c).c_str());
           if (c != bake::Compression::None)
-            std::printf(" drop %.4g (%.1f %% of blocks)", dropBudget,
-                        100.0 * double(b.matrix.blockCount()) / (double(b.matrix.blockRows) * b.matrix.blockRows));
+            std::printf(" drop %.4g (%.1f %% of blocks)%s", dropBudget,
+                        100.0 * double(b.matrix.blockCount()) / (double(b.matrix.blockRows) * b.matrix.blockRows),
+                        b.matrix.firstBounceSeparate ? " + F" : "");
           std::printf(" gi %7.3f ms  frame %7.3f ms", t.giMs, t.frameMs);
           if (rec.contains("ssim"))
             std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());

@@ -58,6 +58,9 @@ and settings.
   --compression    block16, block8, none (default block16,none)
   --drop-budget    drop budgets of block16 and block8, 0..0.05 (default 0: every block is
                    kept); the first one is the one the summaries and the temporal method use
+  --first-bounce   where block16 and block8 keep the first bounce: auto (default), separate
+                   (gathered exactly from F's non-zeros beside the blocks of T - F) or
+                   in-matrix; the first one feeds the summaries, like --drop-budget's
   --samples        temporal: alias-table samples Q per patch per frame (default 8,16,32,64,128)
   --blend          temporal: history weight w (default 0.9)
   --vertex-gather  rays per render vertex of the vertex gather, 0 = none (default 0): each
@@ -118,6 +121,15 @@ Options parseOptions(const std::vector<std::string>& args) {
     } else if (a == "--drop-budget") {
       o.dropBudgets.clear();
       for (const std::string& d : split(value())) o.dropBudgets.push_back(cli::dropBudget(a, d));
+    } else if (a == "--first-bounce") {
+      o.firstBounces.clear();
+      for (const std::string& f : split(value())) {
+        try {
+          o.firstBounces.push_back(bake::parseFirstBounce(f));
+        } catch (const Error& e) {
+          throw Error("--first-bounce: " + std::string(e.what()));
+        }
+      }
     } else if (a == "--samples") {
       o.samples.clear();
       for (const std::string& q : split(value())) o.samples.push_back(cli::number<uint32_t>(a, q, 1, 256));

@@ -18,6 +18,8 @@ struct Options {
   std::vector<bake::Compression> compressions = {bake::Compression::Block16, bake::Compression::None};
   // Drop budgets of the block formats (compression.h); the first one feeds the summaries.
   std::vector<float> dropBudgets = {float(bake::kDefaultDropBudget)};
+  // Where the compressed matrices keep the first bounce (compression.h, FirstBounce).
+  std::vector<bake::FirstBounce> firstBounces = {bake::FirstBounce::Auto};
   std::vector<uint32_t> samples;  // temporal Q; empty: 8 16 32 64 128 (quick: 8 32)
   std::vector<float> blends = {0.9f};  // temporal w
   std::vector<uint32_t> vertexGather = {0};  // rays per vertex; 0: the patch blend

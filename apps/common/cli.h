@@ -29,6 +29,15 @@ inline uint32_t vertexGatherRays(const std::string& flag, const std::string& tex
   return rays;
 }
 
+// Where the compressed matrix keeps the first bounce (compression.h, FirstBounce).
+inline bake::FirstBounce firstBounce(const std::string& flag, const std::string& text) {
+  try {
+    return bake::parseFirstBounce(text);
+  } catch (const Error& e) {
+    throw Error(flag + ": " + e.what());
+  }
+}
+
 // The compression's drop budget (compression.h): a fraction 0..kMaxDropBudget.
 inline float dropBudget(const std::string& flag, const std::string& text) {
   float value = -1;

@@ -44,6 +44,9 @@ usage: walkthrough [options]
   --compression C      matrix storage: block16 (default), block8 or none (dense fp32)
   --drop-budget F      largest share of a patch's light that dropped near-empty blocks may
                        carry, 0..0.05 (default 0: every block is kept; see README)
+  --first-bounce M     auto (default), separate or in-matrix: whether the compressed matrix
+                       leaves the first bounce to an exact gather over F's non-zeros (auto:
+                       where they weigh at most a quarter of the blocks; see README)
   --iterative-bounces K  bounces per frame of --gi iterative[-sparse] (default 3)
   --samples Q          samples per patch per frame of --gi temporal, 1..256 (default 32)
   --blend W            history weight of --gi temporal, 0..0.999 (default 0.9): the estimate
@@ -118,6 +121,7 @@ Options parseOptions(const std::vector<std::string>& args) {
       if (o.compression != "none" && o.compression != "block8" && o.compression != "block16")
         throw Error("--compression " + o.compression + ": use block16, block8 or none");
     } else if (a == "--drop-budget") o.dropBudget = cli::dropBudget(a, value());
+    else if (a == "--first-bounce") o.firstBounce = cli::firstBounce(a, value());
     else if (a == "--iterative-bounces") o.iterativeBounces = number<int>(a, value(), 1, 16);
     else if (a == "--samples") o.samples = number<uint32_t>(a, value(), 1, 256);
     else if (a == "--blend") o.blend = number<float>(a, value(), 0.0f, 0.999f);

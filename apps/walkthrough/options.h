@@ -41,6 +41,7 @@ struct Options {
   int bounces = -1;                  // -1: infinite
   std::string compression = "block16";
   float dropBudget = bake::BakeParams{}.dropBudget;  // share of a patch's light dropped blocks may carry
+  bake::FirstBounce firstBounce = bake::FirstBounce::Auto;  // --first-bounce
   int iterativeBounces = 3;          // --gi iterative: products with F per frame
   uint32_t samples = 32;             // --gi temporal: samples per patch per frame (1..256)
   float blend = 0.9f;                // --gi temporal: history weight w (0..0.999)

@@ -74,7 +74,11 @@ Bake bakeScene(const scene::Scene& source, const BakeParams& params, scene::Scen
     start = Clock::now();
     progress("compression", 0);  // compressMatrix() reports nothing itself
     const uint32_t blockSize = params.compression == Compression::Block8 ? 8 : 16;
+    const bool separate =
+        separatesFirstBounce(params.firstBounce, params.bounces, bake.formFactors, transport.front(), blockSize);
+    if (separate) subtractFirstBounce(transport.front(), bake.formFactors);
     bake.matrix = compressMatrix(transport.front(), blockSize, jobs, params.dropBudget);
+    bake.matrix.firstBounceSeparate = separate;
     transport.clear();  // the dense matrix can be hundreds of MB: gone before anything else
     progress("compression", 1);
     bake.stageSeconds.emplace_back("compression", secondsSince(start));

@@ -24,6 +24,9 @@ struct BakeParams {
   // Largest share of a receiver's light the compression may drop with near-empty blocks
   // (compression.h); 0 keeps every non-zero block. Part of the bake's identity.
   float dropBudget = float(kDefaultDropBudget);
+  // Whether the compressed matrix leaves the first bounce to an exact gather over F's
+  // non-zeros (compression.h, FirstBounce). Part of the bake's identity.
+  FirstBounce firstBounce = FirstBounce::Auto;
   VertexGatherOptions vertexGather;  // rays 0: none; seed and jobs: formFactors' are used
 };
 

@@ -205,6 +205,8 @@ std::string paramDifferences(const BakeParams& made, const BakeParams& asked) {
     differ(std::string("compression ") + compressionText(made.compression), compressionText(asked.compression));
   if (made.compression != Compression::None && std::memcmp(&made.dropBudget, &asked.dropBudget, sizeof(float)) != 0)
     differ("drop budget " + floatText(made.dropBudget), floatText(asked.dropBudget));
+  if (made.compression != Compression::None && made.firstBounce != asked.firstBounce)
+    differ("first bounce " + firstBounceName(made.firstBounce), firstBounceName(asked.firstBounce));
   return out;
 }
 
@@ -312,6 +314,10 @@ std::string checkBake(const Bake& b, bool otherMatrixEmpty) {
     if (M.blockRows != (n + B - 1) / B)
       return std::to_string(M.blockRows) + " block rows for " + std::to_string(n) + " patches";
     if (!(finite(M.globalScale) && M.globalScale >= 0)) return "global scale " + floatText(M.globalScale);
+    if (M.firstBounceSeparate && b.params.firstBounce == FirstBounce::InMatrix)
+      return "a first bounce outside the matrix that its parameters keep inside";
+    if (!M.firstBounceSeparate && b.params.firstBounce == FirstBounce::Separate)
+      return "a first bounce inside the matrix that its parameters keep outside";
     if (std::string e = checkOffsets(M.blockRowStart, uint64_t(M.blockRows) + 1, M.blockColumn.size(), "blockRowStart");
         !e.empty())
       return e;
@@ -485,6 +491,7 @@ void writePayload(Writer& w, const Bake& b) {
   w.put(M.blockSize);
   w.put(M.blockRows);
   w.put(M.globalScale);
+  w.put(uint32_t(M.firstBounceSeparate ? 1 : 0));
   w.putArray(M.blockRowStart);
   w.putArray(M.blockColumn);
   w.putArray(M.blockData);
@@ -526,6 +533,7 @@ void fillHeader(uint8_t* h, uint64_t sceneHash, const BakeParams& p, uint64_t pa
   storeLittle<uint32_t>(h + 60, p.vertexGather.rays);
   storeLittle<uint64_t>(h + 64, payloadBytes);
   storeLittle<float>(h + 80, p.dropBudget);
+  storeLittle<uint32_t>(h + 84, uint32_t(p.firstBounce));
   storeLittle<uint64_t>(h + kBakePayloadChecksumOffset, payloadSum);
   storeLittle<uint64_t>(h + kBakeHeaderChecksumOffset, bakeChecksum(h, kBakeHeaderBytes));
 }
@@ -680,6 +688,9 @@ void readPayload(Reader& r, Bake& b) {
   M.blockSize = r.get<uint32_t>();
   M.blockRows = r.get<uint32_t>();
   M.globalScale = r.get<float>();
+  const uint32_t separate = r.get<uint32_t>();
+  if (separate > 1) throw CorruptFile("first-bounce flag " + std::to_string(separate));
+  M.firstBounceSeparate = separate == 1;
   r.getArray(M.blockRowStart, "block row starts");
   r.getArray(M.blockColumn, "block columns");
   r.getArray(M.blockData, "block data");
@@ -766,6 +777,9 @@ BakeFileResult readChecked(const fs::path& path, uint64_t sceneHash, const BakeP
   made.dropBudget = loadLittle<float>(header + 80);
   if (!validDropBudget(made.dropBudget))
     throw CorruptFile("drop budget " + floatText(made.dropBudget));
+  const uint32_t firstBounce = loadLittle<uint32_t>(header + 84);
+  if (firstBounce > uint32_t(FirstBounce::InMatrix)) throw CorruptFile("first-bounce code " + std::to_string(firstBounce));
+  made.firstBounce = FirstBounce(firstBounce);
   const uint64_t payloadBytes = loadLittle<uint64_t>(header + 64);
   const uint64_t payloadSum = loadLittle<uint64_t>(header + kBakePayloadChecksumOffset);
   if (payloadBytes > size - headerBytes)

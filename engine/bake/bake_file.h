@@ -23,7 +23,8 @@
 //   60  u32     VertexGatherOptions::rays (0: none; version 7)
 //   64  u64     payload bytes (the file is exactly header + payload bytes)
 //   72  u64     bakeChecksum() of the payload
-//   80  f32     BakeParams::dropBudget (version 8)   84  u32  zero
+//   80  f32     BakeParams::dropBudget (version 8)
+//   84  u32     BakeParams::firstBounce (0 auto, 1 separate, 2 in the matrix; version 9)
 // Payload: every array is a u64 element count followed by its elements; the order is that
 // of the Bake's fields (see bake_file.cpp, writePayload()).
 #include <cstddef>
@@ -39,8 +40,10 @@ namespace bounce::bake {
 // 2: block offsets and colour factors; 3: offsets times t; 4: alias tables (temporal
 // radiosity); 5, 6: alias-table weights from the codes and block maps only (cheaper sampling);
 // 7: the vertex gather (rays in the header, its sparse rows after the dense matrix);
-// 8: block dropping (the drop budget in the header) and exact row sums
-constexpr uint32_t kBakeFileVersion = 8;
+// 8: block dropping (the drop budget in the header) and exact row sums;
+// 9: the first bounce outside the matrix (its mode in the header, the matrix's flag after its
+// global scale)
+constexpr uint32_t kBakeFileVersion = 9;
 constexpr uint32_t kBakeHeaderBytes = 88;
 constexpr size_t kBakeHeaderChecksumOffset = 16;
 constexpr size_t kBakePayloadChecksumOffset = 72;

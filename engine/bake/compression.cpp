@@ -29,7 +29,31 @@ Compression parseCompression(const std::string& s) {
   throw Error("compression '" + s + "': expected none, block8 or block16");
 }
 
+std::string firstBounceName(FirstBounce f) {
+  switch (f) {
+    case FirstBounce::Auto: return "auto";
+    case FirstBounce::Separate: return "separate";
+    case FirstBounce::InMatrix: return "in-matrix";
+  }
+  return "auto";
+}
+
+FirstBounce parseFirstBounce(const std::string& s) {
+  for (FirstBounce f : {FirstBounce::Auto, FirstBounce::Separate, FirstBounce::InMatrix})
+    if (s == firstBounceName(f)) return f;
+  throw Error("first bounce '" + s + "': expected auto, separate or in-matrix");
+}
+
 namespace {
+
+void checkFormFactorsFit(const SparseMatrix& F, uint32_t n, const char* what) {
+  if (F.rows != n || F.rowStart.size() != size_t(n) + 1 || F.column.size() != F.value.size() ||
+      F.rowStart.back() != F.value.size())
+    throw Error(std::string(what) + ": form factors of " + std::to_string(F.rows) + " rows for " + std::to_string(n) +
+                " patches, or inconsistent rows");
+  for (uint32_t c : F.column)
+    if (c >= n) throw Error(std::string(what) + ": a form factor in column " + std::to_string(c) + " of " + std::to_string(n));
+}
 
 // IEEE half from float, rounding to nearest even; |f| <= 65504 and no NaN (the caller clamps).
 uint16_t floatToHalf(float f) {
@@ -564,14 +588,58 @@ std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<gl
   return y;
 }
 
+std::vector<glm::dvec3> multiplyTransport(const CompressedMatrix& m, const SparseMatrix& F,
+                                          const std::vector<glm::vec3>& x) {
+  std::vector<glm::dvec3> y = multiply(m, x);
+  if (!m.firstBounceSeparate) return y;
+  checkFormFactorsFit(F, m.n, "multiply");
+  for (uint32_t i = 0; i < m.n; ++i)
+    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) y[i] += double(F.value[k]) * glm::dvec3(x[F.column[k]]);
+  return y;
+}
+
+bool separatesFirstBounce(FirstBounce mode, int bounces, const SparseMatrix& F, const DenseRGB& T, uint32_t blockSize) {
+  if (mode != FirstBounce::Auto) return mode == FirstBounce::Separate;
+  if (bounces == 1) return false;  // T is F: nothing would be left in the blocks
+  checkBlockSize(blockSize, "first bounce");
+  checkDense(T, "first bounce");
+  const uint32_t n = T.n, rows = (n + blockSize - 1) / blockSize;
+  std::vector<char> nonzero(size_t(rows) * rows, 0);
+  for (int c = 0; c < 3; ++c)
+    for (uint32_t i = 0; i < n; ++i) {
+      const float* row = &T.channel[c][size_t(i) * n];
+      char* flags = &nonzero[size_t(i / blockSize) * rows];
+      for (uint32_t j = 0; j < n; ++j)
+        if (row[j] > 0) flags[j / blockSize] = 1;
+    }
+  uint64_t blocks = 0;
+  for (char f : nonzero) blocks += uint64_t(f);
+  const double blockBytes = double(blocks) * 4.0 * (4 + blockSize * blockSize / 4);  // as on the GPU
+  return double(F.nonZeros()) * 8.0 <= kFirstBounceShare * blockBytes;
+}
+
+void subtractFirstBounce(DenseRGB& T, const SparseMatrix& F) {
+  checkDense(T, "first bounce");
+  checkFormFactorsFit(F, T.n, "first bounce");
+  for (uint32_t i = 0; i < T.n; ++i)
+    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k)
+      for (int c = 0; c < 3; ++c) {
+        float& v = T.channel[c][size_t(i) * T.n + F.column[k]];
+        v = std::max(0.0f, v - F.value[k]);
+      }
+}
+
 CompressionError measureCompressionError(const CompressedMatrix& compressed, const DenseRGB& exact,
-                                         const std::vector<std::vector<glm::vec3>>& inputs) {
+                                         const std::vector<std::vector<glm::vec3>>& inputs, const SparseMatrix* F) {
+  if (compressed.firstBounceSeparate && !F)
+    throw Error("compression error: the matrix leaves the first bounce out and no form factors were given");
   if (compressed.n != exact.n)
     throw Error("compression error: a compressed " + std::to_string(compressed.n) + " x " +
                 std::to_string(compressed.n) + " matrix against an exact " + std::to_string(exact.n) +
                 " x " + std::to_string(exact.n) + " one");
   std::vector<CompressionError> parts;
-  for (const auto& x : inputs) parts.push_back(compareLight(multiply(compressed, x), multiply(exact, x)));
+  for (const auto& x : inputs)
+    parts.push_back(compareLight(F ? multiplyTransport(compressed, *F, x) : multiply(compressed, x), multiply(exact, x)));
   return mergeCompressionErrors(parts);
 }
 

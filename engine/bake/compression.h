@@ -30,6 +30,7 @@
 
 #include <glm/glm.hpp>
 
+#include "engine/bake/sparse.h"
 #include "engine/bake/transport.h"
 
 namespace bounce::bake {
@@ -38,8 +39,22 @@ enum class Compression { None, Block8, Block16 };
 std::string compressionName(Compression c);          // "none", "block8", "block16"
 Compression parseCompression(const std::string& s);  // throws bounce::Error naming s
 
+// The first bounce (F itself, the light that comes straight from the senders) can stay out
+// of the compressed matrix: the blocks then encode T - F (two bounces and more: smooth,
+// coloured, of a smaller dynamic range) and the gather adds F B0 exactly from F's non-zeros.
+// In an occluded sunlit scene a shaded patch's light comes through a few direct entries
+// that a block's codes resolve poorly (measured, Sponza 5k patches, infinite bounces: per
+// patch under the sun 3.6 % -> 1.4 % error, random B0 0.11 % -> 0.03 %; 4 MB of F's
+// entries beside 24 MB of blocks). Auto separates it when F's entries (8 bytes each) weigh at
+// most kFirstBounceShare of the matrix's non-zero blocks and K > 1 (K = 1: T is F).
+enum class FirstBounce { Auto, Separate, InMatrix };
+std::string firstBounceName(FirstBounce f);          // "auto", "separate", "in-matrix"
+FirstBounce parseFirstBounce(const std::string& s);  // throws bounce::Error naming s
+constexpr double kFirstBounceShare = 0.25;
+
 struct CompressedMatrix {
   uint32_t n = 0;          // patches
+  bool firstBounceSeparate = false;  // the blocks encode T - F (see FirstBounce)
   uint32_t blockSize = 16; // B
   uint32_t blockRows = 0;  // ceil(n / B), also the block columns
   float globalScale = 1;
@@ -84,8 +99,23 @@ void checkDropBudget(double budget, const char* what);
 // or a drop budget out of range.
 CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs = 0, double dropBudget = 0);
 DenseRGB decompressMatrix(const CompressedMatrix& m);
-// y = M x in double precision (the CPU reference of the GPU gather over this format).
+// y = M x in double precision (the CPU reference of the GPU gather over this format): the
+// stored blocks alone, T - F where firstBounceSeparate.
 std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<glm::vec3>& x);
+// T x: multiply() plus, where firstBounceSeparate, F x from F's non-zeros (the gather's
+// result). Throws bounce::Error if F does not fit.
+std::vector<glm::dvec3> multiplyTransport(const CompressedMatrix& m, const SparseMatrix& F,
+                                          const std::vector<glm::vec3>& x);
+// The GPU bytes of F's non-zeros beside a matrix that leaves the first bounce out (8 per
+// entry and 4 per row start; 0 where it keeps it): part of what the matrix costs.
+inline uint64_t firstBounceBytes(const CompressedMatrix& m, const SparseMatrix& F) {
+  return m.firstBounceSeparate ? 8 * F.nonZeros() + 4 * uint64_t(F.rowStart.size()) : 0;
+}
+// Whether `mode` separates the first bounce of the K-bounce matrix T from F (Auto: see
+// FirstBounce; the block count is that of T's non-zero blocks of size blockSize).
+bool separatesFirstBounce(FirstBounce mode, int bounces, const SparseMatrix& F, const DenseRGB& T, uint32_t blockSize);
+// T - F in place (entries clamped at 0: rounding). Throws bounce::Error if F does not fit T.
+void subtractFirstBounce(DenseRGB& T, const SparseMatrix& F);
 
 struct CompressionError {
   double mean = 0, max = 0;  // relative error of M x per patch (see below)
@@ -99,8 +129,10 @@ struct CompressionError {
 // y = exact x, y' = compressed x; mean and max over patches and inputs. (In a sunlit scene
 // many patches get almost nothing - Sponza: 44 % of the patches under 1 % of the mean - and
 // their relative errors dominate `mean`; meanLit leaves them out.)
+// F: the form factors, needed where compressed.firstBounceSeparate (null otherwise); exact is T.
 CompressionError measureCompressionError(const CompressedMatrix& compressed, const DenseRGB& exact,
-                                         const std::vector<std::vector<glm::vec3>>& inputs);
+                                         const std::vector<std::vector<glm::vec3>>& inputs,
+                                         const SparseMatrix* F = nullptr);
 // The same measure of one approximate result against an exact one (one input); throws
 // bounce::Error for vectors of different sizes. Also what the bench uses to compare the
 // light of two form-factor ray counts (their Monte Carlo noise).

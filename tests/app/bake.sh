@@ -43,6 +43,11 @@ grep -q "^wrote other.bounce-bake" log3.txt || fail "stale file not rebaked"
 "$exe" --patches 200 --rays 64 --drop-budget 0.01 --out other.bounce-bake > log3b.txt 2>&1 || fail "drop-budget rebake exited $?"
 grep -q "^other.bounce-bake: stale (made for drop budget 0, 0.00999999978 asked), rebaking$" log3b.txt \
   || fail "no drop-budget stale message: $(cat log3b.txt)"
+"$exe" --patches 200 --rays 64 --drop-budget 0.01 --first-bounce separate --out other.bounce-bake > log3c.txt 2>&1 \
+  || fail "first-bounce rebake exited $?"
+grep -q "^other.bounce-bake: stale (made for first bounce auto, separate asked), rebaking$" log3c.txt \
+  || fail "no first-bounce stale message: $(cat log3c.txt)"
+grep -q "first bounce gathered from F's non-zeros" log3c.txt || fail "no first-bounce line: $(cat log3c.txt)"
 
 # 4. A damaged byte in the payload: corrupt (checksum), rebaked; then reused again.
 size=$(stat -c %s $file)
@@ -89,6 +94,7 @@ expect_bad "--compression zip: use block16, block8 or none" --compression zip
 expect_bad "--patch-size -1: expected a size > 0" --patch-size -1
 expect_bad "--drop-budget 0\.5: expected a fraction of a receiver's light in 0\.\.0\.05" --drop-budget 0.5
 expect_bad "--drop-budget nan: expected a fraction" --drop-budget nan
+expect_bad "--first-bounce: first bounce 'both': expected auto, separate or in-matrix" --first-bounce both
 expect_bad "--patches and --patch-size" --patches 100 --patch-size 0.5
 expect_bad "--out: missing value" --out
 expect_bad "no-such-scene\.gltf: no such scene file" --scene no-such-scene.gltf

@@ -110,6 +110,27 @@ for r in noise.values():
 assert noise[64]["scene_light"]["mean"] > 1.3 * noise[256]["scene_light"]["mean"], noise
 assert noise[64]["random_light"]["mean"] > 1.3 * noise[256]["random_light"]["mean"], noise
 PY
+# The first bounce outside the matrix against inside, side by side: the separate record adds
+# the pass and counts F's entries in its bytes; both stay close to the uncompressed matrix.
+"$bench" --scene cornell-box --patches 200 --rays 128 --bounces inf --compression block16 \
+  --first-bounce separate,in-matrix --methods multibounce --no-reference --frames 1 --size 32x32 \
+  --json "$out/first.json" | tee "$out/first.txt"
+python3 - "$out/first.json" <<'PY'
+import json, sys
+recs = json.load(open(sys.argv[1]))["records"]
+by = {r["params"]["first_bounce"]: r for r in recs if r["params"].get("compression") == "block16"}
+assert sorted(by) == ["in-matrix", "separate"], sorted(by)
+sep, inm = by["separate"], by["in-matrix"]
+assert sep["first_bounce_separate"] and not inm["first_bounce_separate"]
+assert "gi first bounce" in sep["pass_ms"] and "gi first bounce" not in inm["pass_ms"], (sep["pass_ms"], inm["pass_ms"])
+assert sep["matrix_bytes"] > 0 and inm["matrix_bytes"] > 0
+for r in (sep, inm):
+    assert 0 < r["rel_error_mean"] < 0.05, r["rel_error_mean"]
+PY
+if "$bench" --first-bounce sideways --json "$out/x.json" 2> "$out/err.txt"; then
+  echo "--first-bounce sideways was accepted"; exit 1
+fi
+grep -q -- "--first-bounce: first bounce 'sideways'" "$out/err.txt"
 if "$bench" --scene cornell-box --methods frobnicate --json "$out/x.json" 2> "$out/err.txt"; then
   echo "an unknown method was accepted"; exit 1
 fi

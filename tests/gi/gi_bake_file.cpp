@@ -166,6 +166,8 @@ void expectSameBake(const Bake& a, const Bake& b) {
   EXPECT_EQ(a.matrix.blockSize, b.matrix.blockSize);
   EXPECT_EQ(a.matrix.blockRows, b.matrix.blockRows);
   EXPECT_EQ(a.matrix.globalScale, b.matrix.globalScale);
+  EXPECT_EQ(a.matrix.firstBounceSeparate, b.matrix.firstBounceSeparate);
+  EXPECT_EQ(a.params.firstBounce, b.params.firstBounce);
   EXPECT_EQ(a.matrix.blockRowStart, b.matrix.blockRowStart);
   EXPECT_EQ(a.matrix.blockColumn, b.matrix.blockColumn);
   EXPECT_EQ(a.matrix.blockData, b.matrix.blockData);
@@ -218,7 +220,7 @@ Offsets offsetsOf(const Bake& b) {
   o.rowStart = at;
   at += 8 + 8 * b.formFactors.rowStart.size();
   o.columns = at;
-  at += 8 + 4 * b.formFactors.column.size() + 8 + 4 * b.formFactors.value.size() + 48 + 16;
+  at += 8 + 4 * b.formFactors.column.size() + 8 + 4 * b.formFactors.value.size() + 48 + 20;  // + the matrix header
   at += 8 + 4 * b.matrix.blockRowStart.size() + 8 + 4 * b.matrix.blockColumn.size();
   o.blockData = at;
   at += 8 + 4 * b.matrix.blockData.size();
@@ -539,6 +541,46 @@ TEST_F(BakeFileTest, DropBudgetOutOfRangeIsCorrupt) {
   BakeParams p = d.params;
   p.dropBudget = 0.01f;
   EXPECT_EQ(readBakeFile(file, d.sceneHash, p).state, BakeFileState::Ok);
+}
+
+// The first bounce outside the matrix: the flag and the mode survive the file; another mode
+// is stale; a mode code or flag out of range, or a flag its mode contradicts, is corrupt.
+TEST_F(BakeFileTest, FirstBounceRoundTripStaleAndCorrupt) {
+  Bake b = syntheticBake(Compression::Block16);
+  b.params.firstBounce = FirstBounce::Separate;
+  b.matrix.firstBounceSeparate = true;
+  const fs::path file = dir_ / "first.bounce-bake";
+  writeBakeFile(file, b);
+  BakeFileResult r = readBakeFile(file, b.sceneHash, b.params);
+  ASSERT_EQ(r.state, BakeFileState::Ok) << r.message;
+  expectSameBake(b, *r.bake);
+  EXPECT_TRUE(r.bake->matrix.firstBounceSeparate);
+  BakeParams p = b.params;
+  p.firstBounce = FirstBounce::Auto;
+  r = readBakeFile(file, b.sceneHash, p);
+  EXPECT_EQ(r.state, BakeFileState::Stale) << r.message;
+  EXPECT_NE(r.message.find("made for first bounce separate, auto asked"), std::string::npos) << r.message;
+  const std::vector<uint8_t> good = readBytes(file);
+  std::vector<uint8_t> bytes = good;
+  put<uint32_t>(bytes, 84, 7);
+  reseal(bytes);
+  writeBytes(file, bytes);
+  r = readBakeFile(file, b.sceneHash, b.params);
+  EXPECT_EQ(r.state, BakeFileState::Corrupt) << r.message;
+  EXPECT_NE(r.message.find("first-bounce code 7"), std::string::npos) << r.message;
+  // The mode says in the matrix, the matrix says outside.
+  bytes = good;
+  put<uint32_t>(bytes, 84, uint32_t(FirstBounce::InMatrix));
+  reseal(bytes);
+  writeBytes(file, bytes);
+  p.firstBounce = FirstBounce::InMatrix;
+  r = readBakeFile(file, b.sceneHash, p);
+  EXPECT_EQ(r.state, BakeFileState::Corrupt) << r.message;
+  EXPECT_NE(r.message.find("first bounce outside the matrix"), std::string::npos) << r.message;
+  // A bake that breaks the rule is not written.
+  Bake bad = b;
+  bad.params.firstBounce = FirstBounce::InMatrix;
+  EXPECT_THROW(writeBakeFile(dir_ / "bad.bounce-bake", bad), Error);
 }
 
 TEST_F(BakeFileTest, AnotherFormatVersionIsStale) {

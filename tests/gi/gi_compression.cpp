@@ -454,6 +454,62 @@ TEST(Compression, MergedErrorsEqualOneMeasureOfAllInputs) {
   EXPECT_GT(both.mean, 0.0);
 }
 
+// The first bounce outside the matrix: auto separates where F's entries (8 bytes) weigh at
+// most a quarter of T's non-zero blocks and K > 1; T - F clamps at 0; T x = the blocks' part
+// plus F x.
+TEST(Compression, FirstBounceOutsideTheMatrix) {
+  const uint32_t n = 64;
+  const DenseRGB T = randomDense(n, 5);  // every 16 x 16 block non-zero: 16 blocks of 272 bytes
+  SparseMatrix F;
+  F.rows = F.cols = n;
+  F.rowStart.push_back(0);
+  for (uint32_t i = 0; i < n; ++i) {
+    F.column.push_back((i * 7) % n);
+    F.value.push_back(0.5f * T.at(0, i, (i * 7) % n));
+    F.rowStart.push_back(F.value.size());
+  }
+  EXPECT_TRUE(separatesFirstBounce(FirstBounce::Auto, kInfiniteBounces, F, T, 16));  // 512 <= 1088 bytes
+  EXPECT_FALSE(separatesFirstBounce(FirstBounce::Auto, 1, F, T, 16));                // K = 1: T is F
+  EXPECT_FALSE(separatesFirstBounce(FirstBounce::InMatrix, 3, F, T, 16));
+  EXPECT_TRUE(separatesFirstBounce(FirstBounce::Separate, 1, F, T, 16));
+  SparseMatrix dense = F;  // three entries a row: 1536 bytes, more than a quarter
+  dense.column.clear(), dense.value.clear(), dense.rowStart.assign(1, 0);
+  for (uint32_t i = 0; i < n; ++i) {
+    for (uint32_t k = 0; k < 3; ++k) dense.column.push_back(k * 20 + i % 20), dense.value.push_back(0.0f);
+    dense.rowStart.push_back(dense.value.size());
+  }
+  EXPECT_FALSE(separatesFirstBounce(FirstBounce::Auto, 3, dense, T, 16));
+
+  DenseRGB rest = T;
+  subtractFirstBounce(rest, F);
+  SparseMatrix big = F;  // more than the entry: clamped at 0, never negative
+  for (float& v : big.value) v *= 4.0f;
+  DenseRGB clamped = T;
+  subtractFirstBounce(clamped, big);
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t j = (i * 7) % n;
+    EXPECT_FLOAT_EQ(rest.at(0, i, j), T.at(0, i, j) - F.value[i]);
+    EXPECT_GE(clamped.at(1, i, j), 0.0f);
+  }
+  CompressedMatrix c = compressMatrix(rest, 16);
+  c.firstBounceSeparate = true;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<glm::vec3> x(n);
+  for (glm::vec3& v : x) v = {u(rng), u(rng), u(rng)};
+  const std::vector<glm::dvec3> blocks = multiply(c, x), all = multiplyTransport(c, F, x);
+  for (uint32_t i = 0; i < n; ++i)
+    EXPECT_NEAR(all[i].x - blocks[i].x, double(F.value[i]) * x[(i * 7) % n].x, 1e-9) << i;
+  EXPECT_LT(measureCompressionError(c, T, {x}, &F).mean, 0.02);
+  EXPECT_THROW(measureCompressionError(c, T, {x}), Error);  // the first bounce is needed
+  SparseMatrix wrong = F;
+  wrong.rows = n - 1;
+  EXPECT_THROW(multiplyTransport(c, wrong, x), Error);
+  EXPECT_EQ(firstBounceBytes(c, F), 8u * n + 4u * (n + 1));
+  EXPECT_EQ(parseFirstBounce("in-matrix"), FirstBounce::InMatrix);
+  EXPECT_THROW(parseFirstBounce("both"), Error);
+}
+
 TEST(Compression, BadArgumentsThrow) {
   const DenseRGB m = randomDense(20, 1);
   for (uint32_t b : {0u, 4u, 12u, 32u}) EXPECT_THROW(compressMatrix(m, b), Error) << b;

@@ -210,6 +210,64 @@ TEST(GiChoice, FewerBytesPerFrameDecide) {
   EXPECT_EQ(c.gatherBytes, 1200u);
 }
 
+// A matrix without its first bounce (its blocks encode T - F, gi first bounce adds F B0):
+// the GPU equals the CPU decode plus F B0 within 1e-4, the blocks alone miss the light that
+// comes straight from the senders, and the whole stays within the stated bound of the exact
+// solution. With the temporal method the first bounce is added to its estimate the same way.
+TEST_F(GiGpu, FirstBounceOutsideTheMatrix) {
+  const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
+  bake::BakeParams params = smallParams(bake::Compression::Block16);
+  params.firstBounce = bake::FirstBounce::Separate;
+  Baked b;
+  b.bake = bake::bakeScene(source, params, &b.render);
+  ASSERT_TRUE(b.bake.matrix.firstBounceSeparate);
+  EXPECT_FALSE(cornellBake(bake::Compression::Block16).bake.matrix.firstBounceSeparate)
+      << "auto keeps it in the matrix where F's entries outweigh a quarter of the blocks";
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  r.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+  EXPECT_TRUE(hasPass(r.plan(), "gi first bounce"));
+  {
+    const Baked& plain = cornellBake(bake::Compression::Block16);
+    passes::Renderer q(ctx(), plain.render, {}, &plain.bake);
+    q.renderOffscreen(cornellFrame(plain.render), {32, 32}, false);
+    EXPECT_FALSE(hasPass(q.plan(), "gi first bounce"));
+  }
+  const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
+  ASSERT_TRUE(allFinite(h));
+  EXPECT_LT(worstRelative(h, bake::multiplyTransport(b.bake.matrix, b.bake.formFactors, b0)), 1e-4);
+  double all = 0, blocks = 0;
+  const std::vector<glm::dvec3> partial = bake::multiply(b.bake.matrix, b0);
+  for (size_t i = 0; i < h.size(); ++i) all += l1(glm::dvec3(h[i])), blocks += l1(partial[i]);
+  EXPECT_LT(blocks, 0.7 * all) << "the first bounce carries most of a closed box's indirect light";
+  const std::vector<glm::dvec3> exact =
+      bake::referenceIndirect(b.bake.formFactors, albedos(b.bake), b0, bake::kInfiniteBounces);
+  double mean = 0, meanErr = 0;
+  for (const glm::dvec3& v : exact) mean += l1(v) / double(exact.size());
+  for (size_t i = 0; i < h.size(); ++i)
+    meanErr += l1(glm::dvec3(h[i]) - exact[i]) / std::max(l1(exact[i]), 1e-3 * mean) / double(h.size());
+  EXPECT_LT(meanErr, 0.05);
+  std::printf("first bounce outside the matrix: mean relative error %.4f %% against the exact solution\n",
+              100 * meanErr);
+
+  passes::RendererSettings temporal;
+  temporal.gi.method = passes::GiMethod::Temporal;
+  temporal.gi.temporal.samples = 16;
+  passes::Renderer rt(ctx(), b.render, temporal, &b.bake);
+  bake::TemporalEstimator cpu(b.bake.matrix, b.bake.aliasTables, temporal.gi.temporal);
+  for (int f = 0; f < 3; ++f) {
+    rt.renderOffscreen(cornellFrame(b.render), {32, 32}, false);
+    EXPECT_TRUE(hasPass(rt.plan(), "gi first bounce")) << f;
+    const std::vector<glm::vec3> tb0 = rt.radiosity()->readPrimary(), th = rt.radiosity()->readIrradiance();
+    const std::vector<glm::vec3>& estimate = cpu.step(tb0);
+    std::vector<glm::dvec3> expected(estimate.begin(), estimate.end());
+    const bake::SparseMatrix& F = b.bake.formFactors;
+    for (uint32_t i = 0; i < F.rows; ++i)
+      for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k)
+        expected[i] += double(F.value[k]) * glm::dvec3(tb0[F.column[k]]);
+    EXPECT_LT(worstRelative(th, expected), 1e-4) << "temporal frame " << f;
+  }
+}
+
 // The stated bound of the compressed matrix (README) for the Cornell Box, whose saturated
 // walls are the format's hardest case: mean relative error of the indirect light per patch
 // against the exact infinite-bounce solution below 5 % at this coarse 411-patch bake
