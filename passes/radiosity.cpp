@@ -359,7 +359,9 @@ void RadiosityPasses::uploadFormFactors(const vk::Context& ctx, const bake::Spar
 
 GiChoice chooseGi(const bake::Bake& bake) {
   GiChoice c;
-  c.gatherBytes = bake.params.compression == bake::Compression::None ? bake.dense.bytes() : bake.matrix.bytes();
+  c.gatherBytes = bake.params.compression == bake::Compression::None
+                      ? bake.dense.bytes()
+                      : bake.matrix.bytes() + bake::firstBounceBytes(bake.matrix, bake.formFactors);
   const int K = bake.params.bounces;
   if (K == bake::kInfiniteBounces || K < 1) return c;
   c.sparseBytes = uint64_t(K) * bake.formFactors.nonZeros() * 8;

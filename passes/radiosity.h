@@ -47,7 +47,8 @@ struct RadiosityOptions {
 
 // What `--gi auto` (the walkthrough's default) runs for a bake: of the two ways to light its
 // K bounces alike (up to the matrix's compression), the one that reads fewer bytes per frame.
-// The multi-bounce gather reads the matrix once; the classic gather over F's non-zeros reads
+// The multi-bounce gather reads the matrix once (and F's non-zeros once where it leaves them
+// the first bounce); the classic gather over F's non-zeros reads
 // F (8 bytes a non-zero) K times, and wins where F is sparse and K small (ray-cast form
 // factors in an occluded scene: Sponza at K = 3). Infinite bounces: always the gather.
 struct GiChoice {

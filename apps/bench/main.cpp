@@ -502,7 +502,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             if (separate) {
               bake::DenseRGB rest = T[0];
               bake::subtractFirstBounce(rest, b.formFactors);
-              b.matrix = bake::compressMatrix(rest, blockSize, o.jobs, dropBudget);
+              b.matrix = bake::compressMatrix(rest, blockSize, o.jobs, dropBudget, bake::largestEntry(T[0]));
             } else {
               b.matrix = bake::compressMatrix(T[0], blockSize, o.jobs, dropBudget);
             }

@@ -348,7 +348,15 @@ void checkDropBudget(double budget, const char* what) {
                 std::to_string(kMaxDropBudget) + " (the share of a receiver's light its dropped blocks may carry)");
 }
 
-CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs, double dropBudget) {
+float largestEntry(const DenseRGB& m) {
+  float largest = 0;
+  for (const auto& c : m.channel)
+    for (float v : c) largest = std::max(largest, v);
+  return largest;
+}
+
+CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs, double dropBudget,
+                                float scaleFloor) {
   checkBlockSize(blockSize, "compress");
   checkDense(m, "compress");
   checkDropBudget(dropBudget, "compress");
@@ -452,7 +460,7 @@ CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned 
       for (int c = 0; c < 3; ++c)
         largestNormalised = std::max(largestNormalised, float(std::max(m.channel[c][size_t(i) * n + j], 0.0f) /
                                                               (out.rowColour[size_t(i) * 4 + c] * out.columnColour[size_t(j) * 4 + c])));
-  largest = largestNormalised;
+  largest = std::max(largestNormalised, std::isfinite(scaleFloor) ? scaleFloor : 0.0f);
   out.globalScale = largest > 0 ? largest / kScaleTop : 1.0f;
   double meanMagnitude = 0;
   for (double r : rowMagnitude) meanMagnitude += r;

@@ -97,7 +97,13 @@ void checkDropBudget(double budget, const char* what);
 
 // Multi-threaded (jobs threads, 0: all cores). Throws bounce::Error for blockSize not 8 or 16
 // or a drop budget out of range.
-CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs = 0, double dropBudget = 0);
+// scaleFloor: the largest entry the global scale is set from is at least this (T's largest
+// where m is T - F, so that blocks negligible beside T's entries stay unstored as they would
+// in T itself).
+CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs = 0, double dropBudget = 0,
+                                float scaleFloor = 0);
+// The largest entry of a dense matrix (0 for an empty one).
+float largestEntry(const DenseRGB& m);
 DenseRGB decompressMatrix(const CompressedMatrix& m);
 // y = M x in double precision (the CPU reference of the GPU gather over this format): the
 // stored blocks alone, T - F where firstBounceSeparate.
