@@ -68,6 +68,14 @@ double worstRelative(const std::vector<glm::vec3>& a, const std::vector<glm::dve
   return worst;
 }
 
+// Mean per-patch relative difference, with the same floor.
+double meanRelative(const std::vector<glm::vec3>& a, const std::vector<glm::dvec3>& b) {
+  double mean = 0, sum = 0;
+  for (const glm::dvec3& v : b) mean += l1(v) / double(b.size());
+  for (size_t i = 0; i < a.size(); ++i) sum += l1(glm::dvec3(a[i]) - b[i]) / std::max(l1(b[i]), 1e-3 * mean);
+  return a.empty() ? 0.0 : sum / double(a.size());
+}
+
 passes::FrameParams cornellFrame(const scene::Scene& s) {
   passes::FrameParams p;
   p.camera = passes::initialCamera(s);
@@ -241,10 +249,7 @@ TEST_F(GiGpu, FirstBounceOutsideTheMatrix) {
   EXPECT_LT(blocks, 0.7 * all) << "the first bounce carries most of a closed box's indirect light";
   const std::vector<glm::dvec3> exact =
       bake::referenceIndirect(b.bake.formFactors, albedos(b.bake), b0, bake::kInfiniteBounces);
-  double mean = 0, meanErr = 0;
-  for (const glm::dvec3& v : exact) mean += l1(v) / double(exact.size());
-  for (size_t i = 0; i < h.size(); ++i)
-    meanErr += l1(glm::dvec3(h[i]) - exact[i]) / std::max(l1(exact[i]), 1e-3 * mean) / double(h.size());
+  const double meanErr = meanRelative(h, exact);
   EXPECT_LT(meanErr, 0.05);
   std::printf("first bounce outside the matrix: mean relative error %.4f %% against the exact solution\n",
               100 * meanErr);
@@ -279,10 +284,7 @@ TEST_F(GiGpu, CompressedGatherWithinStatedBoundOfExactSolution) {
   const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
   const std::vector<glm::dvec3> exact =
       bake::referenceIndirect(b.bake.formFactors, albedos(b.bake), b0, bake::kInfiniteBounces);
-  double mean = 0, meanErr = 0;
-  for (const glm::dvec3& v : exact) mean += l1(v) / double(exact.size());
-  for (size_t i = 0; i < h.size(); ++i)
-    meanErr += l1(glm::dvec3(h[i]) - exact[i]) / std::max(l1(exact[i]), 1e-3 * mean) / double(h.size());
+  const double meanErr = meanRelative(h, exact);
   EXPECT_LT(meanErr, 0.05);
   std::printf("compressed gather vs exact: mean relative error %.4f %%\n", 100 * meanErr);
 }
