@@ -5,9 +5,12 @@
 //                matrix also x = B0 times its column colour factors, what the gather reads)
 //   gi gather  - incident indirect irradiance per patch H = T B0: one product with the
 //                multi-bounce matrix T (block-compressed or dense fp32), whatever the bounces
-//     or gi bounce 1..K - the classic iterative gather (K products with F), the baseline
+//     or gi bounce 1..K - the classic iterative gather (K products with F, dense or over its
+//                non-zeros), the baseline
 //     or gi temporal prep + gi temporal - temporal radiosity (issue 5, TemporalGather below):
 //                Q alias-table samples per patch per frame, carried across frames
+//   gi first bounce - where the compressed matrix leaves the first bounce out (its blocks
+//                encode T - F): H += F B0 from F's non-zeros, after the gather or temporal
 //   gi spread  - H to the render vertices (up to 4 patches each), the buffer forward reads
 //     or gi radiosity + gi vertex gather - where the bake has a vertex gather: B = B0 + rho H
 //                per patch, then each vertex's own sparse row over B (form_factors.h)
