@@ -155,7 +155,9 @@ int run(const walkthrough::Options& o) {
   if (!renderer.timestampsSupported()) std::fprintf(stderr, "warning: this queue has no GPU timestamps\n");
   if (const passes::RadiosityPasses* gi = renderer.radiosity(); gi && gi->temporal())
     std::printf("gi: alias tables %.2f MB, compressed matrix %.2f MB; settles in %u frames\n",
-                double(gi->temporal()->tableBytes()) / 1e6, double(baked->matrix.bytes()) / 1e6, gi->settleFrames());
+                double(gi->temporal()->tableBytes()) / 1e6,
+                double(baked->matrix.bytes() + bake::firstBounceBytes(baked->matrix, baked->formFactors)) / 1e6,
+                gi->settleFrames());
 
   passes::FrameParams params;
   params.camera = passes::initialCamera(scene);
