@@ -361,7 +361,7 @@ GiChoice chooseGi(const bake::Bake& bake) {
   GiChoice c;
   c.gatherBytes = bake.params.compression == bake::Compression::None
                       ? bake.dense.bytes()
-                      : bake.matrix.bytes() + bake::firstBounceBytes(bake.matrix, bake.formFactors);
+                      : bake::storedBytes(bake.matrix, bake.formFactors);
   const int K = bake.params.bounces;
   if (K == bake::kInfiniteBounces || K < 1) return c;
   c.sparseBytes = uint64_t(K) * bake.formFactors.nonZeros() * 8;

@@ -66,7 +66,7 @@ void printSummary(const bake::Bake& b, const scene::Scene& source) {
   const uint64_t dense = n * n * 3 * sizeof(float);
   const bool compressed = b.params.compression != bake::Compression::None;
   const uint64_t stored =
-      compressed ? b.matrix.bytes() + bake::firstBounceBytes(b.matrix, b.formFactors) : b.dense.bytes();
+      compressed ? bake::storedBytes(b.matrix, b.formFactors) : b.dense.bytes();
   std::printf("matrix        %s bounces, dense fp32 RGB %s (%llu bytes), stored %s %s (%llu bytes), %.1fx smaller\n",
               bake::bouncesName(b.params.bounces).c_str(), mib(dense).c_str(), (unsigned long long)dense,
               compressed ? bake::compressionName(b.params.compression).c_str() : "uncompressed", mib(stored).c_str(),

@@ -276,7 +276,7 @@ void sweepTemporal(const vk::Context& ctx, SceneRun& s, const scene::Scene& rend
       rec.update(timingJson(t));
       rec["gi_bytes"] = gi.bytes();
       rec["alias_table_bytes"] = gi.temporal()->tableBytes();
-      rec["matrix_bytes"] = b.matrix.bytes() + bake::firstBounceBytes(b.matrix, b.formFactors);
+      rec["matrix_bytes"] = bake::storedBytes(b.matrix, b.formFactors);
       rec["bake_s"]["alias tables"] = tableSeconds;
       rec["settle_frames"] = gi.settleFrames();
       // Steady state at the scene's lights (the measured frames kept blending with a = 1 - w).
@@ -350,11 +350,13 @@ void sweepTemporal(const vk::Context& ctx, SceneRun& s, const scene::Scene& rend
 }
 
 // The gather passes of a record alone, ms per frame: gi gather (multi-bounce), gi bounce 1..K
-// (iterative) or gi temporal prep + gi temporal; inject and spread are the same for every method.
+// (iterative) or gi temporal prep + gi temporal, and gi first bounce where the matrix leaves it
+// out; inject and spread are the same for every method.
 double gatherPassMs(const json& rec) {
   double ms = 0;
   for (const auto& [pass, v] : rec["pass_ms"].items())
-    if (pass.rfind("gi gather", 0) == 0 || pass.rfind("gi bounce", 0) == 0 || pass.rfind("gi temporal", 0) == 0)
+    if (pass.rfind("gi gather", 0) == 0 || pass.rfind("gi bounce", 0) == 0 || pass.rfind("gi temporal", 0) == 0 ||
+        pass == "gi first bounce")
       ms += v.get<double>();
   return ms;
 }
@@ -454,6 +456,13 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       base["resolution"] = {s.extent.width, s.extent.height};
       base["frames"] = o.frames;
       std::vector<glm::vec3> b0;  // the scene's primary radiosity, from the first GPU run
+      // The random B0 of the compression error and the form-factor noise (the same for every ray count).
+      std::vector<glm::vec3> random(n);
+      {
+        std::mt19937 rng(7);
+        std::uniform_real_distribution<float> u(0.0f, 1.0f);
+        for (glm::vec3& v : random) v = {u(rng), u(rng), u(rng)};
+      }
       // What the temporal method samples: the block16 matrix of the largest K (inf first), and
       // its exact gather at the scene's lights.
       const int temporalK = largestK;
@@ -500,13 +509,11 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             const uint32_t blockSize = c == bake::Compression::Block8 ? 8 : 16;
             const bool separate = bake::separatesFirstBounce(firstBounce, K, b.formFactors, T[0], blockSize);
             if (separate) {
-              bake::DenseRGB rest = T[0];
-              bake::subtractFirstBounce(rest, b.formFactors);
-              b.matrix = bake::compressMatrix(rest, blockSize, o.jobs, dropBudget, bake::largestEntry(T[0]));
+              bake::DenseRGB rest = T[0];  // T stays for the other formats and the error measures
+              b.matrix = bake::compressWithoutFirstBounce(rest, b.formFactors, blockSize, o.jobs, dropBudget);
             } else {
               b.matrix = bake::compressMatrix(T[0], blockSize, o.jobs, dropBudget);
             }
-            b.matrix.firstBounceSeparate = separate;
             compressSeconds = seconds() - t0;
             b.dense = {};
           } else {
@@ -535,10 +542,6 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             rec["matrix_blocks"] = b.matrix.blockCount();
             rec["matrix_blocks_full"] = uint64_t(b.matrix.blockRows) * b.matrix.blockRows;
             rec["bake_s"]["compression"] = compressSeconds;
-            std::mt19937 rng(7);
-            std::uniform_real_distribution<float> u(0.0f, 1.0f);
-            std::vector<glm::vec3> random(n);
-            for (glm::vec3& v : random) v = {u(rng), u(rng), u(rng)};
             // Per input - the scene's B0 (sunlight leaves many patches dark) and random - and both.
             const bake::CompressionError es = bake::measureCompressionError(b.matrix, T[0], {b0}, &b.formFactors);
             const bake::CompressionError er =
@@ -555,7 +558,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             rec["rel_error_scene"] = fields(es);
             rec["rel_error_random"] = fields(er);
             // With the first bounce outside, F's entries beside the blocks are part of its cost.
-            rec["matrix_bytes"] = b.matrix.bytes() + bake::firstBounceBytes(b.matrix, b.formFactors);
+            rec["matrix_bytes"] = bake::storedBytes(b.matrix, b.formFactors);
             if (K == bake::kInfiniteBounces && c == bake::Compression::Block16 && first) {
               denseBytes = double(T[0].bytes()), compressedBytes = rec["matrix_bytes"].get<double>();
               errMean = e.mean, errMax = e.max, errEnergy = e.energy, errMeanLit = e.meanLit;
@@ -610,13 +613,8 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             b.params.vertexGather = {};
           }
         }
-        if (K == temporalK && !b0.empty()) {
-          std::mt19937 rng(7);  // the random B0 of the compression error
-          std::uniform_real_distribution<float> u(0.0f, 1.0f);
-          std::vector<glm::vec3> random(n);
-          for (glm::vec3& v : random) v = {u(rng), u(rng), u(rng)};
+        if (K == temporalK && !b0.empty())
           lightByRays[rays] = {bake::multiply(T[0], b0), bake::multiply(T[0], random)};
-        }
         // The classic gather: K products with the dense F per frame, or with F's non-zeros alone.
         for (const bool sparse : {false, true}) {
           const char* method = sparse ? "iterative-sparse" : "iterative";

@@ -156,7 +156,7 @@ int run(const walkthrough::Options& o) {
   if (const passes::RadiosityPasses* gi = renderer.radiosity(); gi && gi->temporal())
     std::printf("gi: alias tables %.2f MB, compressed matrix %.2f MB; settles in %u frames\n",
                 double(gi->temporal()->tableBytes()) / 1e6,
-                double(baked->matrix.bytes() + bake::firstBounceBytes(baked->matrix, baked->formFactors)) / 1e6,
+                double(bake::storedBytes(baked->matrix, baked->formFactors)) / 1e6,
                 gi->settleFrames());
 
   passes::FrameParams params;

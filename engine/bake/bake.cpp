@@ -76,10 +76,9 @@ Bake bakeScene(const scene::Scene& source, const BakeParams& params, scene::Scen
     const uint32_t blockSize = params.compression == Compression::Block8 ? 8 : 16;
     const bool separate =
         separatesFirstBounce(params.firstBounce, params.bounces, bake.formFactors, transport.front(), blockSize);
-    const float largest = largestEntry(transport.front());
-    if (separate) subtractFirstBounce(transport.front(), bake.formFactors);
-    bake.matrix = compressMatrix(transport.front(), blockSize, jobs, params.dropBudget, separate ? largest : 0.0f);
-    bake.matrix.firstBounceSeparate = separate;
+    bake.matrix = separate ? compressWithoutFirstBounce(transport.front(), bake.formFactors, blockSize, jobs,
+                                                        params.dropBudget)
+                           : compressMatrix(transport.front(), blockSize, jobs, params.dropBudget);
     transport.clear();  // the dense matrix can be hundreds of MB: gone before anything else
     progress("compression", 1);
     bake.stageSeconds.emplace_back("compression", secondsSince(start));

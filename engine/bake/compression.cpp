@@ -348,13 +348,6 @@ void checkDropBudget(double budget, const char* what) {
                 std::to_string(kMaxDropBudget) + " (the share of a receiver's light its dropped blocks may carry)");
 }
 
-float largestEntry(const DenseRGB& m) {
-  float largest = 0;
-  for (const auto& c : m.channel)
-    for (float v : c) largest = std::max(largest, v);
-  return largest;
-}
-
 CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs, double dropBudget,
                                 float scaleFloor) {
   checkBlockSize(blockSize, "compress");
@@ -601,8 +594,8 @@ std::vector<glm::dvec3> multiplyTransport(const CompressedMatrix& m, const Spars
   std::vector<glm::dvec3> y = multiply(m, x);
   if (!m.firstBounceSeparate) return y;
   checkFormFactorsFit(F, m.n, "multiply");
-  for (uint32_t i = 0; i < m.n; ++i)
-    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) y[i] += double(F.value[k]) * glm::dvec3(x[F.column[k]]);
+  const std::vector<glm::dvec3> first = multiply(F, x);
+  for (uint32_t i = 0; i < m.n; ++i) y[i] += first[i];
   return y;
 }
 
@@ -624,6 +617,18 @@ bool separatesFirstBounce(FirstBounce mode, int bounces, const SparseMatrix& F, 
   for (char f : nonzero) blocks += uint64_t(f);
   const double blockBytes = double(blocks) * 4.0 * (4 + blockSize * blockSize / 4);  // as on the GPU
   return double(F.nonZeros()) * 8.0 <= kFirstBounceShare * blockBytes;
+}
+
+CompressedMatrix compressWithoutFirstBounce(DenseRGB& T, const SparseMatrix& F, uint32_t blockSize, unsigned jobs,
+                                            double dropBudget) {
+  checkDense(T, "first bounce");
+  float largest = 0;
+  for (const auto& c : T.channel)
+    for (float v : c) largest = std::max(largest, v);
+  subtractFirstBounce(T, F);
+  CompressedMatrix m = compressMatrix(T, blockSize, jobs, dropBudget, largest);
+  m.firstBounceSeparate = true;
+  return m;
 }
 
 void subtractFirstBounce(DenseRGB& T, const SparseMatrix& F) {

@@ -97,13 +97,16 @@ void checkDropBudget(double budget, const char* what);
 
 // Multi-threaded (jobs threads, 0: all cores). Throws bounce::Error for blockSize not 8 or 16
 // or a drop budget out of range.
-// scaleFloor: the largest entry the global scale is set from is at least this (T's largest
-// where m is T - F, so that blocks negligible beside T's entries stay unstored as they would
-// in T itself).
+// scaleFloor: the largest entry the global scale is set from is at least this (see
+// compressWithoutFirstBounce).
 CompressedMatrix compressMatrix(const DenseRGB& m, uint32_t blockSize, unsigned jobs = 0, double dropBudget = 0,
                                 float scaleFloor = 0);
-// The largest entry of a dense matrix (0 for an empty one).
-float largestEntry(const DenseRGB& m);
+// The K-bounce matrix T compressed without its first bounce: T becomes T - F (in place, no
+// copy of a matrix that can weigh a GB) and is compressed with its global scale floored at T's
+// largest entry, so that blocks negligible beside T's entries stay unstored as they would in T
+// itself (Sponza 5k: 89.1 % of the blocks instead of 91.6 %; T: 89.2 %); firstBounceSeparate is set.
+CompressedMatrix compressWithoutFirstBounce(DenseRGB& T, const SparseMatrix& F, uint32_t blockSize, unsigned jobs = 0,
+                                            double dropBudget = 0);
 DenseRGB decompressMatrix(const CompressedMatrix& m);
 // y = M x in double precision (the CPU reference of the GPU gather over this format): the
 // stored blocks alone, T - F where firstBounceSeparate.
@@ -117,6 +120,8 @@ std::vector<glm::dvec3> multiplyTransport(const CompressedMatrix& m, const Spars
 inline uint64_t firstBounceBytes(const CompressedMatrix& m, const SparseMatrix& F) {
   return m.firstBounceSeparate ? 8 * F.nonZeros() + 4 * uint64_t(F.rowStart.size()) : 0;
 }
+// What the matrix costs in all: its blocks and tables, and F's entries where it needs them.
+inline uint64_t storedBytes(const CompressedMatrix& m, const SparseMatrix& F) { return m.bytes() + firstBounceBytes(m, F); }
 // Whether `mode` separates the first bounce of the K-bounce matrix T from F (Auto: see
 // FirstBounce; the block count is that of T's non-zero blocks of size blockSize).
 bool separatesFirstBounce(FirstBounce mode, int bounces, const SparseMatrix& F, const DenseRGB& T, uint32_t blockSize);

@@ -238,4 +238,14 @@ std::vector<glm::dvec3> referenceVertexGather(const SparseMatrix& G, const std::
   return E;
 }
 
+std::vector<glm::dvec3> multiply(const SparseMatrix& F, const std::vector<glm::vec3>& x) {
+  if (x.size() != F.cols || F.rowStart.size() != size_t(F.rows) + 1)
+    throw Error("multiply: a vector of " + std::to_string(x.size()) + " entries for " + std::to_string(F.rows) +
+                " x " + std::to_string(F.cols) + " form factors");
+  std::vector<glm::dvec3> y(F.rows, glm::dvec3(0.0));
+  for (uint32_t i = 0; i < F.rows; ++i)
+    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) y[i] += double(F.value[k]) * glm::dvec3(x[F.column[k]]);
+  return y;
+}
+
 }  // namespace bounce::bake

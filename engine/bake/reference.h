@@ -32,5 +32,8 @@ std::vector<glm::dvec3> referenceVertexGather(const SparseMatrix& G, const std::
 
 // y = M x in double precision, for a dense matrix.
 std::vector<glm::dvec3> multiply(const DenseRGB& m, const std::vector<glm::vec3>& x);
+// y = F x in double precision, for the (colourless) form factors and an RGB x. Throws
+// bounce::Error if the sizes disagree.
+std::vector<glm::dvec3> multiply(const SparseMatrix& F, const std::vector<glm::vec3>& x);
 
 }  // namespace bounce::bake

@@ -506,6 +506,13 @@ TEST(Compression, FirstBounceOutsideTheMatrix) {
   wrong.rows = n - 1;
   EXPECT_THROW(multiplyTransport(c, wrong, x), Error);
   EXPECT_EQ(firstBounceBytes(c, F), 8u * n + 4u * (n + 1));
+  EXPECT_EQ(storedBytes(c, F), c.bytes() + firstBounceBytes(c, F));
+  // The helper the bake uses: T - F in place, the flag set, light within the same bound.
+  DenseRGB inPlace = T;
+  const CompressedMatrix h = compressWithoutFirstBounce(inPlace, F, 16);
+  EXPECT_TRUE(h.firstBounceSeparate);
+  EXPECT_EQ(inPlace.channel[0], rest.channel[0]);
+  EXPECT_LT(measureCompressionError(h, T, {x}, &F).mean, 0.02);
   EXPECT_EQ(parseFirstBounce("in-matrix"), FirstBounce::InMatrix);
   EXPECT_THROW(parseFirstBounce("both"), Error);
 }

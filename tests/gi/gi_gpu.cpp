@@ -264,11 +264,8 @@ TEST_F(GiGpu, FirstBounceOutsideTheMatrix) {
     EXPECT_TRUE(hasPass(rt.plan(), "gi first bounce")) << f;
     const std::vector<glm::vec3> tb0 = rt.radiosity()->readPrimary(), th = rt.radiosity()->readIrradiance();
     const std::vector<glm::vec3>& estimate = cpu.step(tb0);
-    std::vector<glm::dvec3> expected(estimate.begin(), estimate.end());
-    const bake::SparseMatrix& F = b.bake.formFactors;
-    for (uint32_t i = 0; i < F.rows; ++i)
-      for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k)
-        expected[i] += double(F.value[k]) * glm::dvec3(tb0[F.column[k]]);
+    std::vector<glm::dvec3> expected = bake::multiply(b.bake.formFactors, tb0);
+    for (size_t i = 0; i < expected.size(); ++i) expected[i] += glm::dvec3(estimate[i]);
     EXPECT_LT(worstRelative(th, expected), 1e-4) << "temporal frame " << f;
   }
 }
