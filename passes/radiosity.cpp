@@ -32,6 +32,10 @@ constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
 
 uint32_t groups(uint32_t n) { return (n + kGroup - 1) / kGroup; }
 
+// The words of one block as the gather reads it (shaders/gi_gather.glsl): a uvec4 header, the
+// codes, a uvec4 of chroma bytes.
+size_t gpuWordsPerBlock(const bake::CompressedMatrix& m) { return 8 + size_t(m.blockSize) * m.blockSize / 4; }
+
 template <class T>
 vk::Buffer storage(const vk::Context& ctx, const std::vector<T>& data, const char* name,
                    VkBufferUsageFlags extraUsage = 0) {
@@ -152,12 +156,14 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       blockColumn_ = storage(ctx, m.blockColumn, "gi matrix block columns");
       {
         // Each block on 16 bytes for the gather's uvec4 loads: its 3 header words, a zero, the
-        // codes (B * B / 4 words, a multiple of 4 for B a multiple of 8).
-        const size_t W = m.wordsPerBlock(), gpuW = W + 1;
+        // codes (B * B / 4 words, a multiple of 4 for B a multiple of 8), the chroma words
+        // (B / 4) padded to 4.
+        const size_t W = m.wordsPerBlock(), gpuW = gpuWordsPerBlock(m), codes = m.blockSize * m.blockSize / 4;
         std::vector<uint32_t> data(m.blockCount() * gpuW, 0);
         for (size_t b = 0; b < m.blockCount(); ++b) {
           std::copy_n(m.blockData.begin() + b * W, 3, data.begin() + b * gpuW);
-          std::copy_n(m.blockData.begin() + b * W + 3, W - 3, data.begin() + b * gpuW + 4);
+          std::copy_n(m.blockData.begin() + b * W + 3, codes, data.begin() + b * gpuW + 4);
+          std::copy_n(m.blockData.begin() + b * W + m.chromaWord(), m.blockSize / 4, data.begin() + b * gpuW + 4 + codes);
         }
         blockData_ = storage(ctx, data, "gi matrix blocks", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
       }
@@ -184,7 +190,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       VkDeviceSize maxView =
           std::min<VkDeviceSize>(VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 16, 1ull << 31);
       if (options_.maxBindingBytes) maxView = std::min<VkDeviceSize>(maxView, options_.maxBindingBytes);
-      const uint64_t W = m.wordsPerBlock() + 1;  // as laid out above
+      const uint64_t W = gpuWordsPerBlock(m);  // as laid out above
       uint32_t br = 0;
       while (br < m.blockRows) {
         const VkDeviceSize start = VkDeviceSize(m.blockRowStart[br]) * W * 4 / align * align;

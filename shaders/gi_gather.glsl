@@ -14,6 +14,7 @@
 // loads of x per block serve all of them, and reads x through a uniform buffer where it fits.
 // Every row's sum runs in the same order as with one row per invocation.
 #include "shared.h"
+#include "gi_chroma.glsl"
 
 const uint kGatherRows = 8u;  // passes/radiosity.cpp: kGatherRows (block sizes are multiples)
 
@@ -21,8 +22,9 @@ layout(local_size_x = 16) in;
 
 layout(set = 0, binding = 0, std430) readonly buffer RowStart { uint blockRowStart[]; };
 layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]; };
-// Per block on the GPU: its 3 header words and a zero, then the codes (B / 4 words per row), so
-// a block starts on 16 bytes and a 16-wide row is one uvec4 (passes/radiosity.cpp lays it out).
+// Per block on the GPU: its 3 header words and a zero, then the codes (B / 4 words per row), then
+// its B chroma bytes in one uvec4 (zero padded), so a block starts on 16 bytes and a 16-wide row
+// is one uvec4 (passes/radiosity.cpp lays it out).
 layout(set = 0, binding = 2) uniform usamplerBuffer blockData;  // RGBA32UI
 // x = B0 * column colour factors (written by gi inject), padded to whole blocks.
 #ifdef BOUNCE_GATHER_X_TEXEL
@@ -47,7 +49,7 @@ void gatherRows(uint B) {
   uint sub = g % stride;
   uint firstRow = blockRow * B;
   if (firstRow >= push.counts.x) return;
-  uint quadsPerBlock = 1u + B * B / 16u;
+  uint quadsPerBlock = 2u + B * B / 16u;
   vec3 sum[kGatherRows];
   for (uint r = 0u; r < kGatherRows; ++r) sum[r] = vec3(0);
   for (uint k = blockRowStart[blockRow]; k < blockRowStart[blockRow + 1u]; ++k) {
@@ -75,7 +77,11 @@ void gatherRows(uint B) {
         accT[r] += t.x * x0 + t.y * x1 + t.z * x2 + t.w * x3;
       }
     }
-    for (uint r = 0u; r < kGatherRows; ++r) sum[r] += scale * accU[r] + offset * accT[r];
+    uvec4 chroma = texelFetch(blockData, int(base + 1u + B * B / 16u));
+    for (uint r = 0u; r < kGatherRows; ++r) {
+      uint inBlock = sub + r * stride;
+      sum[r] += blockRowChroma(chroma[inBlock / 4u], inBlock) * (scale * accU[r] + offset * accT[r]);
+    }
   }
   for (uint r = 0u; r < kGatherRows; ++r) {
     uint row = firstRow + sub + r * stride;

@@ -10,6 +10,7 @@
 // same choices.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
+#include "gi_chroma.glsl"
 
 layout(local_size_x = 64) in;
 
@@ -53,7 +54,7 @@ void sampleRow(uint B) {
     uint key = hash(push.sampling.y ^ 0xa511e9b3u);
     key = hash(key ^ row);
     key = hash(key ^ (push.sampling.z * 0x9e3779b9u + 0x632be5abu));
-    uint wordsPerBlock = 3u + B * B / 4u, inBlock = row % B;
+    uint wordsPerBlock = 3u + B * B / 4u + B / 4u, inBlock = row % B;
     vec3 rc = rowColour[row].rgb;
     float g = push.params.x;
     const float inv255 = uintBitsToFloat(0x3b808081u);  // float(1 / 255), as in the CPU decode
@@ -117,7 +118,8 @@ void sampleRow(uint B) {
       precise float t = float(code) * inv255;
       precise float u = t * t;
       precise vec3 mapped = scale * u + offset * t;
-      precise vec3 v = (rc * g) * mapped;
+      vec3 chroma = blockRowChroma(blockData[base + 3u + B * B / 4u + inBlock / 4u], inBlock);
+      precise vec3 v = (rc * g) * (mapped * chroma);
       acc += (v / pickWeight) * y[col0 + pick].rgb;
     }
     est = acc * (R / float(Q));

@@ -144,10 +144,11 @@ glm::vec3 decodeEntryWithoutColumn(const CompressedMatrix& m, uint64_t block, ui
   const glm::vec3 scale(w0.x, w0.y, w1.x), offset(w1.y, w2.x, w2.y);
   const float t = float(code(m, words, row, e)) * kInv255;
   const float u = t * t;
+  const glm::vec3 chroma = blockRowChroma(words, m.blockSize, row % m.blockSize);
   glm::vec3 v;
   for (int c = 0; c < 3; ++c) {
     const float mapped = scale[c] * u + offset[c] * t;
-    v[c] = (m.rowColour[size_t(row) * 4 + c] * m.globalScale) * mapped;
+    v[c] = (m.rowColour[size_t(row) * 4 + c] * m.globalScale) * (mapped * chroma[c]);
   }
   return v;
 }

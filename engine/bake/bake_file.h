@@ -42,8 +42,8 @@ namespace bounce::bake {
 // 7: the vertex gather (rays in the header, its sparse rows after the dense matrix);
 // 8: block dropping (the drop budget in the header) and exact row sums;
 // 9: the first bounce outside the matrix (its mode in the header, the matrix's flag after its
-// global scale)
-constexpr uint32_t kBakeFileVersion = 9;
+// global scale); 10: a chroma byte per block row in every block
+constexpr uint32_t kBakeFileVersion = 10;
 constexpr uint32_t kBakeHeaderBytes = 88;
 constexpr size_t kBakeHeaderChecksumOffset = 16;
 constexpr size_t kBakePayloadChecksumOffset = 72;

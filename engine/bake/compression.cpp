@@ -125,6 +125,33 @@ class BlockEncoder {
     for (uint32_t e = 0; e < bb; ++e)
       largestMean = std::max(largestMean, (v[e] + v[bb + e] + v[2 * bb + e]) / 3);
     if (!(largestMean > 0)) return false;
+    // Each block row's chroma (its entries' summed colour, r and b against g, over the whole
+    // block's, which the map carries: the nearest multiplier of kChroma), divided out of its
+    // entries before the map is fitted.
+    vd_.assign(v, v + 3 * bb);
+    chroma_.assign(b_, 0);
+    rowSum_.assign(3 * b_, 0.0);
+    double block[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < b_; ++i)
+      for (int c = 0; c < 3; ++c) {
+        for (uint32_t j = 0; j < b_; ++j) rowSum_[3 * i + c] += v[c * bb + i * b_ + j];
+        block[c] += rowSum_[3 * i + c];
+      }
+    for (uint32_t i = 0; i < b_; ++i) {
+      const double* sum = &rowSum_[3 * i];
+      if (!(sum[0] > 0 && sum[1] > 0 && sum[2] > 0)) continue;
+      const int r = nearestChroma(sum[0] / sum[1] * block[1] / block[0]),
+                bl = nearestChroma(sum[2] / sum[1] * block[1] / block[2]);
+      chroma_[i] = uint8_t((r & 15) | (bl & 15) << 4);
+      for (uint32_t j = 0; j < b_; ++j) {
+        vd_[i * b_ + j] /= kChroma[r & 15];
+        vd_[2 * bb + i * b_ + j] /= kChroma[bl & 15];
+      }
+    }
+    v = vd_.data();
+    largestMean = 0;
+    for (uint32_t e = 0; e < bb; ++e)
+      largestMean = std::max(largestMean, (v[e] + v[bb + e] + v[2 * bb + e]) / 3);
     for (uint32_t e = 0; e < bb; ++e) {
       const float mean = (v[e] + v[bb + e] + v[2 * bb + e]) / 3;
       q_[e] = uint8_t(std::lround(255.0 * std::sqrt(double(mean) / largestMean)));
@@ -143,10 +170,22 @@ class BlockEncoder {
     for (uint32_t w = 0; w < bb / 4; ++w)
       words[3 + w] = uint32_t(q_[4 * w]) | uint32_t(q_[4 * w + 1]) << 8 | uint32_t(q_[4 * w + 2]) << 16 |
                      uint32_t(q_[4 * w + 3]) << 24;
+    for (uint32_t w = 0; w < b_ / 4; ++w)
+      words[3 + bb / 4 + w] = uint32_t(chroma_[4 * w]) | uint32_t(chroma_[4 * w + 1]) << 8 |
+                              uint32_t(chroma_[4 * w + 2]) << 16 | uint32_t(chroma_[4 * w + 3]) << 24;
     return true;
   }
 
  private:
+  // The signed index n (-8..7) whose multiplier kChroma[n & 15] is nearest to ratio in log.
+  static int nearestChroma(double ratio) {
+    int best = 0;
+    double bestError = 1e300;
+    for (int n = -8; n <= 7; ++n)
+      if (const double e = std::abs(std::log(ratio / kChroma[n & 15])); e < bestError) bestError = e, best = n;
+    return best;
+  }
+
   static double decoded(uint8_t q) {
     const double t = q / 255.0;
     return t * t;
@@ -232,6 +271,9 @@ class BlockEncoder {
   float g_;
   std::vector<uint8_t> q_;
   std::vector<double> w_;
+  std::vector<float> vd_;       // the block's entries with each row's chroma divided out
+  std::vector<uint8_t> chroma_;  // one byte per block row
+  std::vector<double> rowSum_;   // per block row and channel
 };
 
 void decodeHeader(const uint32_t* words, float* scale, float* offset) {
@@ -286,11 +328,14 @@ void addDecodedRowSums(const uint32_t* words, uint32_t b, float g, const float* 
                        glm::dvec3* sum) {
   float scale[3], offset[3];
   decodeHeader(words, scale, offset);
-  for (uint32_t i = 0; i < b; ++i)
+  for (uint32_t i = 0; i < b; ++i) {
+    const glm::vec3 chroma = blockRowChroma(words, b, i);
     for (uint32_t j = 0; j < columns; ++j) {
       const double t = codeAt(words, i * b + j) / 255.0;
-      for (int c = 0; c < 3; ++c) sum[i][c] += double(colour[j * 4 + c]) * g * (scale[c] * t * t + offset[c] * t);
+      for (int c = 0; c < 3; ++c)
+        sum[i][c] += double(colour[j * 4 + c]) * g * (scale[c] * t * t + offset[c] * t) * chroma[c];
     }
+  }
 }
 
 // The raw (non-negative) entry sums of block row br: segment[(bc * b + i) * 3 + c] over block
@@ -341,6 +386,11 @@ void chooseDroppedBlocks(const std::vector<double>& segment, const std::vector<g
 }
 
 }  // namespace
+
+glm::vec3 blockRowChroma(const uint32_t* words, uint32_t blockSize, uint32_t row) {
+  const uint32_t byte = (words[3 + blockSize * blockSize / 4 + row / 4] >> (8 * (row % 4))) & 0xffu;
+  return {kChroma[byte & 15u], 1.0f, kChroma[byte >> 4]};
+}
 
 void checkDropBudget(double budget, const char* what) {
   if (!validDropBudget(budget))
@@ -545,10 +595,11 @@ DenseRGB decompressMatrix(const CompressedMatrix& m) {
           const uint32_t row = br * b + i, col = m.blockColumn[k] * b + j, e = i * b + j;
           if (row >= n || col >= n) continue;
           const float t = float(codeAt(words, e)) / 255.0f;
+          const glm::vec3 chroma = blockRowChroma(words, b, i);
           for (int c = 0; c < 3; ++c)
             out.channel[c][size_t(row) * n + col] = m.rowColour[size_t(row) * 4 + c] *
                                                     m.columnColour[size_t(col) * 4 + c] * m.globalScale *
-                                                    (scale[c] * (t * t) + offset[c] * t);
+                                                    (scale[c] * (t * t) + offset[c] * t) * chroma[c];
         }
     }
   return out;
@@ -583,7 +634,7 @@ std::vector<glm::dvec3> multiply(const CompressedMatrix& m, const std::vector<gl
         const uint32_t row = br * b + i;
         y[row] += glm::dvec3(m.rowColour[size_t(row) * 4], m.rowColour[size_t(row) * 4 + 1],
                              m.rowColour[size_t(row) * 4 + 2]) *
-                  (scale * sum + offset * plain);
+                  glm::dvec3(blockRowChroma(words, b, i)) * (scale * sum + offset * plain);
       }
     }
   return y;
@@ -615,7 +666,7 @@ bool separatesFirstBounce(FirstBounce mode, int bounces, const SparseMatrix& F, 
     }
   uint64_t blocks = 0;
   for (char f : nonzero) blocks += uint64_t(f);
-  const double blockBytes = double(blocks) * 4.0 * (4 + blockSize * blockSize / 4);  // as on the GPU
+  const double blockBytes = double(blocks) * 4.0 * (8 + blockSize * blockSize / 4);  // as on the GPU
   return double(F.nonZeros()) * 8.0 <= kFirstBounceShare * blockBytes;
 }
 

@@ -10,8 +10,11 @@
 //   word 2: packHalf2x16(offset.g, offset.b)
 //   words 3..: B*B uint8 codes q, row-major (row i of the block starts at word 3 + i*B/4),
 //              4 per word, least significant byte first
+//   then B/4 words: one chroma byte per block row i (4 per word, least significant first):
+//              low nibble r, high nibble b, each a signed 4-bit index into kChroma
 // Entry value, channel c, with t = q / 255:
-//   rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * t^2 + offset_c * t)
+//   rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * t^2 + offset_c * t) * chroma_c(i)
+// with chroma(i) = (kChroma[r], 1, kChroma[b]) of the block's row i (a zero byte: 1, 1, 1).
 // with one colour factor per receiver row i and per sender column j (3 floats each, stored
 // as rowColour / columnColour, 4 per patch with the 4th unused): the part of the matrix's colour
 // that follows its receiver or its sender (e.g. a receiver next to the red wall sees red
@@ -20,6 +23,12 @@
 // values); the per-block map per channel (t^2 and t terms: both vanish at q = 0, so a zero
 // entry - two patches that do not see each other - stays exactly zero) carries the block's
 // colour.
+// The chroma bytes carry the colour that follows the receiver inside one block column: light
+// that reached a receiver through two or more bounces takes the colour of the surfaces it
+// bounced off, which differs between neighbouring receivers and between the regions they see,
+// so neither the row and column factors nor a block's map can hold it (measured, Sponza 5k
+// patches, infinite bounces, the first bounce outside: per patch under the sun 1.37 % -> 0.7 %
+// error for 6 % more bytes).
 // compressMatrix() chooses: globalScale = largest entry / 1024 (scales stay far from the half
 // range's ends; no subnormal scales are written); codes from the mean, then twice the
 // least-squares map for the codes (rows weighted by 1 / their row sum^2, i.e. for error
@@ -36,6 +45,14 @@
 namespace bounce::bake {
 
 enum class Compression { None, Block8, Block16 };
+
+// Chroma multipliers of a block row (see the format above): index n in -8..7 (a signed nibble)
+// gives about 2^(n / 14), rounded to a multiple of 1/1024 so that the CPU and the shaders
+// (shaders/shared.h: kChroma) hold the same floats. kChroma[n & 15].
+constexpr float kChroma[16] = {1.0f, 1.05078125f, 1.1044921875f, 1.16015625f, 1.21875f, 1.28125f, 1.345703125f, 1.4140625f,
+                               0.6728515625f, 0.70703125f, 0.7431640625f, 0.7802734375f, 0.8203125f, 0.8623046875f, 0.9052734375f, 0.9521484375f};
+// The chroma (r, 1, b) of row `row` (0..B-1) of a block's words.
+glm::vec3 blockRowChroma(const uint32_t* words, uint32_t blockSize, uint32_t row);
 std::string compressionName(Compression c);          // "none", "block8", "block16"
 Compression parseCompression(const std::string& s);  // throws bounce::Error naming s
 
@@ -64,7 +81,8 @@ struct CompressedMatrix {
   std::vector<float> rowColour;         // 4 per patch (rgb, 0)
   std::vector<float> columnColour;      // 4 per patch (rgb, 0)
 
-  uint32_t wordsPerBlock() const { return 3 + blockSize * blockSize / 4; }
+  uint32_t wordsPerBlock() const { return 3 + blockSize * blockSize / 4 + blockSize / 4; }
+  uint32_t chromaWord() const { return 3 + blockSize * blockSize / 4; }  // a block's first chroma word
   uint64_t blockCount() const { return blockColumn.size(); }
   uint64_t bytes() const {
     return 4 * (uint64_t(blockRowStart.size()) + blockColumn.size() + blockData.size() + rowColour.size() +

@@ -176,6 +176,13 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
   auto codeOf = [](uint32_t block, uint32_t i, uint32_t j) {
     return uint8_t((block * 97 + i * 8 + j * 3 + 1) & 0xff);
   };
+  // Chroma byte of block row i: r index in the low nibble, b in the high one (signed 4 bits).
+  auto chromaOf = [](uint32_t block, uint32_t i) { return uint8_t(((i + 5 * block) & 15) | ((13 * i + block) & 15) << 4); };
+  // The documented multiplier of a nibble: 2^(n / 14) for the signed n, rounded to 1/1024.
+  auto multiplier = [](uint32_t nibble) {
+    const int n = nibble < 8 ? int(nibble) : int(nibble) - 16;
+    return std::round(std::exp2(n / 14.0) * 1024) / 1024;
+  };
   for (uint32_t block = 0; block < 2; ++block) {
     m.blockData.push_back(uint32_t(h[block][0]) | uint32_t(h[block][1]) << 16);
     m.blockData.push_back(uint32_t(h[block][2]) | uint32_t(h[block][3]) << 16);
@@ -188,6 +195,9 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
       }
       m.blockData.push_back(word);
     }
+    for (uint32_t w = 0; w < 2; ++w)
+      m.blockData.push_back(uint32_t(chromaOf(block, 4 * w)) | uint32_t(chromaOf(block, 4 * w + 1)) << 8 |
+                            uint32_t(chromaOf(block, 4 * w + 2)) << 16 | uint32_t(chromaOf(block, 4 * w + 3)) << 24);
   }
   for (uint32_t i = 0; i < 20; ++i)
     for (int c = 0; c < 4; ++c) {
@@ -195,7 +205,7 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
       m.columnColour.push_back(c < 3 ? 2.0f - 0.05f * float(i % 5) - 0.3f * float(c) : 0.0f);
     }
   ASSERT_EQ(m.blockData.size(), 2u * m.wordsPerBlock());
-  EXPECT_EQ(m.bytes(), 4u * (4 + 2 + 38 + 2 * 80));
+  EXPECT_EQ(m.bytes(), 4u * (4 + 2 + 42 + 2 * 80));
 
   const DenseRGB d = decompressMatrix(m);
   ASSERT_EQ(d.n, 20u);
@@ -210,8 +220,10 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
           const double q = codeOf(block, i % 8, j % 8), f = m.rowColour[i * 4 + c] * m.columnColour[j * 4 + c] * 0.25;
           const double su = halfToFloatReference(h[block][c]) * (q / 255) * (q / 255),
                        o = halfToFloatReference(h[block][3 + c]) * (q / 255);
-          expected = f * (su + o);
-          magnitude = f * (std::abs(su) + std::abs(o));
+          const uint8_t chroma = chromaOf(block, i % 8);
+          const double k = c == 0 ? multiplier(chroma & 15u) : c == 2 ? multiplier(chroma >> 4) : 1.0;
+          expected = f * (su + o) * k;
+          magnitude = f * (std::abs(su) + std::abs(o)) * k;
         }
         ASSERT_NEAR(d.at(c, i, j), expected, 1e-6 * magnitude + 1e-12) << i << ", " << j << ", channel " << c;
       }
@@ -258,7 +270,7 @@ TEST(Compression, SkipsEmptyBlocks) {
   EXPECT_EQ(c.blockCount(), 3u);
   EXPECT_EQ(c.blockRowStart, (std::vector<uint32_t>{0, 1, 2, 2, 3}));
   EXPECT_EQ(c.blockColumn, (std::vector<uint32_t>{0, 3, 3}));
-  EXPECT_EQ(c.bytes(), 4u * (5 + 3 + 3 * 67 + 2 * 4 * 64));
+  EXPECT_EQ(c.bytes(), 4u * (5 + 3 + 3 * 71 + 2 * 4 * 64));
   const DenseRGB d = decompressMatrix(c);
   EXPECT_NEAR(d.at(0, 20, 60), 0.5f, 1e-3f);
   EXPECT_EQ(d.at(1, 20, 60), 0.0f);
@@ -273,13 +285,15 @@ TEST(Compression, SkipsEmptyBlocks) {
 }
 
 TEST(Compression, DenseMatrixIsTenTimesSmaller) {
-  const DenseRGB m = randomDense(256, 3);
+  const uint32_t n = 512;
+  const DenseRGB m = randomDense(n, 3);
   for (uint32_t b : {8u, 16u}) {
     const CompressedMatrix c = compressMatrix(m, b, 2);
-    EXPECT_EQ(c.blockCount(), uint64_t(256 / b) * (256 / b));
+    EXPECT_EQ(c.blockCount(), uint64_t(n / b) * (n / b));
     const double ratio = double(m.bytes()) / double(c.bytes());
-    // block16: 67 words + a column per 256 entries; block8: 20 words per 64 (9.6x).
-    EXPECT_GE(ratio, b == 16 ? 10.0 : 8.5) << "block" << b;
+    // block16: 71 words + a column per 256 entries (10.8x, less the colour factors' 32 bytes per
+    // patch: 10.1x at 512 patches); block8: 21 words + a column per 64 (8.3x).
+    EXPECT_GE(ratio, b == 16 ? 10.0 : 8.2) << "block" << b;
     // Entry errors: the 8-bit codes and the colour noise the per-block scales cannot follow.
     const DenseRGB d = decompressMatrix(c);
     double sumError = 0, sum = 0;
@@ -289,9 +303,9 @@ TEST(Compression, DenseMatrixIsTenTimesSmaller) {
         sum += m.channel[ch][k];
       }
     EXPECT_LT(sumError / sum, 0.02) << "block" << b;
-    const CompressionError e = measureCompressionError(c, m, {randomVector(256, 4)});
+    const CompressionError e = measureCompressionError(c, m, {randomVector(n, 4)});
     EXPECT_LT(e.mean, 0.002) << "block" << b;  // random entry errors average out in M x
-    std::printf("dense 256 x 256, block%u: %.2fx smaller, entries %.3f %% off, M x mean %.4f %%\n", b, ratio,
+    std::printf("dense 512 x 512, block%u: %.2fx smaller, entries %.3f %% off, M x mean %.4f %%\n", b, ratio,
                 100 * sumError / sum, 100 * e.mean);
   }
 }
@@ -314,11 +328,13 @@ TEST(Compression, MultiplyEqualsDecompressThenMultiply) {
 
 TEST(Compression, IndirectLightErrorOnClosedBox) {
   // The bound of the format: codes carry the entry, the per-block maps (t^2 and t terms) and
-  // the row and column colour factors its colour. Measured at 864 patches (block8 / block16),
-  // mean / max: mild colours 0.06 / 0.25 % and 0.07 / 0.32 % for random B0, 0.10 / 0.46 % and
-  // 0.13 / 0.50 % for a point light; saturated Cornell walls 0.17 / 0.71 % and 0.20 / 0.83 %
-  // (random), 0.34 / 1.9 % and 0.40 / 1.8 % (point light). Bounds: mean < 0.5 % and max < 2 %
-  // (mild), mean < 1 % and max < 5 % (saturated).
+  // the row and column colour factors and each block row's chroma its colour. Measured at 864
+  // patches (block8 / block16), mean / max: mild colours 0.03 / 0.27 % and 0.03 / 0.28 % for
+  // random B0, 0.13 / 0.61 % and 0.17 / 0.83 % for a point light; saturated Cornell walls
+  // 0.07 / 0.62 % and 0.08 / 0.61 % (random), 0.37 / 1.9 % and 0.46 / 2.6 % (point light); the
+  // chroma bytes cost these well-factored boxes 0.03-0.06 points for the point light and win
+  // 0.25-0.6 points where colour follows the receiver (Cornell Box, Sponza). Bounds: mean <
+  // 0.5 % and max < 2 % (mild), mean < 1 % and max < 5 % (saturated).
   struct Bound {
     bool saturated;
     double mean, max;
@@ -328,9 +344,9 @@ TEST(Compression, IndirectLightErrorOnClosedBox) {
     const DenseRGB T = transportMatrices(box.F, box.albedo, {kInfiniteBounces}, 2)[0];
     for (uint32_t b : {8u, 16u}) {
       const CompressedMatrix c = compressMatrix(T, b, 2);
-      // block16 (the default) at least 10x smaller; block8 (3 + 16 + 1 words per 64 entries,
-      // plus 32 bytes of colour factors per patch) about 9.3x at this size.
-      EXPECT_GE(double(T.bytes()) / double(c.bytes()), b == 16 ? 10.0 : 9.0);
+      // block16 (the default) at least 10x smaller; block8 (3 + 16 + 2 words per 64 entries and a
+      // block column, plus 32 bytes of colour factors per patch) about 8.5x at this size.
+      EXPECT_GE(double(T.bytes()) / double(c.bytes()), b == 16 ? 10.0 : 8.3);
       for (int input = 0; input < 2; ++input) {
         const CompressionError e =
             measureCompressionError(c, T, {input ? lightInput(box) : randomVector(T.n, 6)});
@@ -459,7 +475,7 @@ TEST(Compression, MergedErrorsEqualOneMeasureOfAllInputs) {
 // plus F x.
 TEST(Compression, FirstBounceOutsideTheMatrix) {
   const uint32_t n = 64;
-  const DenseRGB T = randomDense(n, 5);  // every 16 x 16 block non-zero: 16 blocks of 272 bytes
+  const DenseRGB T = randomDense(n, 5);  // every 16 x 16 block non-zero: 16 blocks of 288 bytes (on the GPU)
   SparseMatrix F;
   F.rows = F.cols = n;
   F.rowStart.push_back(0);
@@ -468,7 +484,7 @@ TEST(Compression, FirstBounceOutsideTheMatrix) {
     F.value.push_back(0.5f * T.at(0, i, (i * 7) % n));
     F.rowStart.push_back(F.value.size());
   }
-  EXPECT_TRUE(separatesFirstBounce(FirstBounce::Auto, kInfiniteBounces, F, T, 16));  // 512 <= 1088 bytes
+  EXPECT_TRUE(separatesFirstBounce(FirstBounce::Auto, kInfiniteBounces, F, T, 16));  // 512 <= 1152 bytes
   EXPECT_FALSE(separatesFirstBounce(FirstBounce::Auto, 1, F, T, 16));                // K = 1: T is F
   EXPECT_FALSE(separatesFirstBounce(FirstBounce::InMatrix, 3, F, T, 16));
   EXPECT_TRUE(separatesFirstBounce(FirstBounce::Separate, 1, F, T, 16));
