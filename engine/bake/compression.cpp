@@ -125,6 +125,29 @@ class BlockEncoder {
     for (uint32_t e = 0; e < bb; ++e)
       largestMean = std::max(largestMean, (v[e] + v[bb + e] + v[2 * bb + e]) / 3);
     if (!(largestMean > 0)) return false;
+    // Two candidates: every row's chroma neutral (the block's map alone carries its colour) and
+    // every row's nearest chroma; the one with the smaller weighted error is kept. Where the
+    // row and column factors already hold the colour, snapping rows to the multipliers only
+    // adds their rounding (measured, closed box, point light: 0.13 -> 0.17 % with chroma
+    // always on).
+    const uint32_t W = 3 + bb / 4 + b_ / 4;
+    candidate_.resize(W);
+    double neutral = 0, chroma = 0;
+    const bool okNeutral = encodeWith(v, weight, false, words, neutral);
+    const bool okChroma = encodeWith(v, weight, true, candidate_.data(), chroma);
+    if (okChroma && (!okNeutral || chroma < neutral)) {
+      std::copy(candidate_.begin(), candidate_.end(), words);
+      return true;
+    }
+    return okNeutral;
+  }
+
+ private:
+  // One candidate encoding; error: sum over entries of the fit's weight times the squared
+  // difference of the decoded entry (chroma included) from v, over the channels.
+  bool encodeWith(const float* v, const double* weight, bool useChroma, uint32_t* words, double& error) {
+    const uint32_t bb = b_ * b_;
+    const float* original = v;
     // Each block row's chroma (its entries' summed colour, r and b against g, over the whole
     // block's, which the map carries: the nearest multiplier of kChroma), divided out of its
     // entries before the map is fitted.
@@ -137,7 +160,7 @@ class BlockEncoder {
         for (uint32_t j = 0; j < b_; ++j) rowSum_[3 * i + c] += v[c * bb + i * b_ + j];
         block[c] += rowSum_[3 * i + c];
       }
-    for (uint32_t i = 0; i < b_; ++i) {
+    for (uint32_t i = 0; i < b_ && useChroma; ++i) {
       const double* sum = &rowSum_[3 * i];
       if (!(sum[0] > 0 && sum[1] > 0 && sum[2] > 0)) continue;
       const int r = nearestChroma(sum[0] / sum[1] * block[1] / block[0]),
@@ -149,9 +172,10 @@ class BlockEncoder {
       }
     }
     v = vd_.data();
-    largestMean = 0;
+    float largestMean = 0;
     for (uint32_t e = 0; e < bb; ++e)
       largestMean = std::max(largestMean, (v[e] + v[bb + e] + v[2 * bb + e]) / 3);
+    if (!(largestMean > 0)) return false;
     for (uint32_t e = 0; e < bb; ++e) {
       const float mean = (v[e] + v[bb + e] + v[2 * bb + e]) / 3;
       q_[e] = uint8_t(std::lround(255.0 * std::sqrt(double(mean) / largestMean)));
@@ -164,6 +188,22 @@ class BlockEncoder {
     bool any = false;
     for (int c = 0; c < 3; ++c) any = any || scale[c] != 0 || offset[c] != 0;
     if (!any) return false;
+    // fitMap's entry weights, from the entries as given.
+    float largest = 0;
+    for (uint32_t e = 0; e < bb; ++e)
+      largest = std::max(largest, (original[e] + original[bb + e] + original[2 * bb + e]) / 3);
+    error = 0;
+    for (uint32_t e = 0; e < bb; ++e) {
+      const double mean = double(original[e] + original[bb + e] + original[2 * bb + e]) / 3;
+      const double w = weight[e / b_] / (mean + kEntryFloor * double(largest) + 1e-300);
+      const double t = q_[e] / 255.0, u = t * t;
+      const uint8_t k = chroma_[e / b_];
+      const double m[3] = {kChroma[k & 15], 1.0, kChroma[k >> 4]};
+      for (int c = 0; c < 3; ++c) {
+        const double d = double(g_) * (scale[c] * u + offset[c] * t) * m[c] - original[c * bb + e];
+        error += w * d * d;
+      }
+    }
     words[0] = uint32_t(floatToHalf(scale[0])) | uint32_t(floatToHalf(scale[1])) << 16;
     words[1] = uint32_t(floatToHalf(scale[2])) | uint32_t(floatToHalf(offset[0])) << 16;
     words[2] = uint32_t(floatToHalf(offset[1])) | uint32_t(floatToHalf(offset[2])) << 16;
@@ -176,7 +216,6 @@ class BlockEncoder {
     return true;
   }
 
- private:
   // The signed index n (-8..7) whose multiplier kChroma[n & 15] is nearest to ratio in log.
   static int nearestChroma(double ratio) {
     int best = 0;
@@ -274,6 +313,7 @@ class BlockEncoder {
   std::vector<float> vd_;       // the block's entries with each row's chroma divided out
   std::vector<uint8_t> chroma_;  // one byte per block row
   std::vector<double> rowSum_;   // per block row and channel
+  std::vector<uint32_t> candidate_;  // the chroma candidate's words
 };
 
 void decodeHeader(const uint32_t* words, float* scale, float* offset) {

@@ -234,6 +234,49 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(y[i][c], yd[i][c], 1e-6 * std::abs(yd[i][c]) + 1e-12);
 }
 
+// Colour that follows the receiver inside one block column (each row of each block its own
+// tint, up to +-30 % in r and b, which no row and column factor can hold): the chroma bytes
+// carry it, so each row's decoded light from each block keeps its colour to the multipliers'
+// rounding (steps of 2^(1/14), 5 %) and the map's fit, where a block's map alone would miss by
+// up to 30 %.
+TEST(Compression, ChromaBytesFollowTheReceiversColour) {
+  const uint32_t n = 64, B = 16;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> magnitude(0.1f, 1.0f), tint(-0.3f, 0.3f);
+  DenseRGB m = zeroMatrix(n);
+  std::vector<glm::vec3> colour(size_t(n) * (n / B));
+  for (glm::vec3& c : colour) c = glm::vec3(1.0f + tint(rng), 1.0f, 1.0f + tint(rng));
+  for (uint32_t i = 0; i < n; ++i)
+    for (uint32_t j = 0; j < n; ++j) set(m, i, j, magnitude(rng) * 1e-3f * colour[size_t(i) * (n / B) + j / B]);
+  const CompressedMatrix c = compressMatrix(m, B, 2);
+  ASSERT_EQ(c.blockCount(), uint64_t(n / B) * (n / B));
+  const DenseRGB d = decompressMatrix(c);
+  uint32_t tinted = 0;
+  double worst = 0;
+  for (uint32_t k = 0; k < c.blockCount(); ++k)
+    for (uint32_t i = 0; i < B; ++i) {
+      const glm::vec3 chroma = blockRowChroma(&c.blockData[k * c.wordsPerBlock()], B, i);
+      tinted += chroma != glm::vec3(1.0f);
+    }
+  for (uint32_t i = 0; i < n; ++i)
+    for (uint32_t bc = 0; bc < n / B; ++bc) {
+      glm::dvec3 exact(0), decoded(0);
+      for (uint32_t j = bc * B; j < (bc + 1) * B; ++j)
+        for (int ch = 0; ch < 3; ++ch) exact[ch] += m.at(ch, i, j), decoded[ch] += d.at(ch, i, j);
+      for (int ch : {0, 2}) worst = std::max(worst, std::abs((decoded[ch] / decoded.y) / (exact[ch] / exact.y) - 1));
+    }
+  std::printf("rows with a chroma byte %u of %llu, worst colour ratio error %.2f %%\n", tinted,
+              (unsigned long long)(c.blockCount() * B), 100 * worst);
+  EXPECT_GT(tinted, c.blockCount() * B / 2);
+  EXPECT_LT(worst, 0.06);  // measured 4.0 %: half a step and the map's fit
+  // A matrix whose colour the factors hold (one colour, 2 % noise) keeps neutral bytes.
+  const CompressedMatrix plain = compressMatrix(randomDense(n, 3), B, 2);
+  uint32_t plainTinted = 0;
+  for (uint32_t k = 0; k < plain.blockCount(); ++k)
+    for (uint32_t i = 0; i < B; ++i) plainTinted += blockRowChroma(&plain.blockData[k * plain.wordsPerBlock()], B, i) != glm::vec3(1.0f);
+  EXPECT_EQ(plainTinted, 0u);
+}
+
 TEST(Compression, EncodedWordsFollowTheFormat) {
   // One entry (1, 5) of colour (2, 1, 0.5) * 0.01 in a 16 x 16 matrix, blocks of 8, and a grey
   // entry (9, 10).
