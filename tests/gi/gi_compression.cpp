@@ -234,6 +234,18 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(y[i][c], yd[i][c], 1e-6 * std::abs(yd[i][c]) + 1e-12);
 }
 
+// The shaders compute the chroma multipliers (shaders/gi_chroma.glsl: round(2^(n / 14) * 1024) /
+// 1024) instead of indexing a table: that is the CPU's kChroma as long as exp2 is within the
+// values' distance from a rounding boundary, which this checks is at least 3e-5 relative.
+TEST(Compression, ChromaMultipliersAreTheShadersFormula) {
+  for (int n = -8; n <= 7; ++n) {
+    const float scaled = std::exp2(float(n) / 14.0f) * 1024.0f;
+    EXPECT_EQ(std::floor(scaled + 0.5f) / 1024.0f, kChroma[n & 15]) << n;
+    const double exact = std::exp2(n / 14.0) * 1024.0;
+    EXPECT_GT(std::abs(exact - std::floor(exact) - 0.5) / exact, 3e-5) << n;
+  }
+}
+
 // Colour that follows the receiver inside one block column (each row of each block its own
 // tint, up to +-30 % in r and b, which no row and column factor can hold): the chroma bytes
 // carry it, so each row's decoded light from each block keeps its colour to the multipliers'
