@@ -14,8 +14,8 @@
 //              low nibble r, high nibble b, each a signed 4-bit index into kChroma
 // Entry value, channel c, with t = q / 255:
 //   rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * t^2 + offset_c * t) * chroma_c(i)
-// with chroma(i) = (kChroma[r], 1, kChroma[b]) of the block's row i (a zero byte: 1, 1, 1).
-// with one colour factor per receiver row i and per sender column j (3 floats each, stored
+// with chroma(i) = (kChroma[r], 1, kChroma[b]) of the block's row i (a zero byte: 1, 1, 1), and
+// one colour factor per receiver row i and per sender column j (3 floats each, stored
 // as rowColour / columnColour, 4 per patch with the 4th unused): the part of the matrix's colour
 // that follows its receiver or its sender (e.g. a receiver next to the red wall sees red
 // light from every sender) factored out before the blocks are fitted.
@@ -47,10 +47,12 @@ namespace bounce::bake {
 enum class Compression { None, Block8, Block16 };
 
 // Chroma multipliers of a block row (see the format above): index n in -8..7 (a signed nibble)
-// gives about 2^(n / 14), rounded to a multiple of 1/1024 so that the CPU and the shaders
-// (shaders/shared.h: kChroma) hold the same floats. kChroma[n & 15].
-constexpr float kChroma[16] = {1.0f, 1.05078125f, 1.1044921875f, 1.16015625f, 1.21875f, 1.28125f, 1.345703125f, 1.4140625f,
-                               0.6728515625f, 0.70703125f, 0.7431640625f, 0.7802734375f, 0.8203125f, 0.8623046875f, 0.9052734375f, 0.9521484375f};
+// gives 1 + n / 16 (0.5 .. 1.4375), exact in float, so the shaders compute it
+// (shaders/gi_chroma.glsl) and get the same floats. kChroma[n & 15]. Steps of 2^(1/14),
+// tried first, gave the same errors (the scene's light, Cornell 1.1k / 4.2k, Sponza 5k: 0.64 /
+// 0.40 / 0.80 %; these steps 0.64 / 0.40 / 0.82 %) but cost the lavapipe gather an exp2 per row.
+constexpr float kChroma[16] = {1.0f, 1.0625f, 1.125f, 1.1875f, 1.25f, 1.3125f, 1.375f, 1.4375f,
+                               0.5f, 0.5625f, 0.625f, 0.6875f, 0.75f, 0.8125f, 0.875f, 0.9375f};
 // The chroma (r, 1, b) of row `row` (0..B-1) of a block's words.
 glm::vec3 blockRowChroma(const uint32_t* words, uint32_t blockSize, uint32_t row);
 std::string compressionName(Compression c);          // "none", "block8", "block16"

@@ -178,10 +178,10 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
   };
   // Chroma byte of block row i: r index in the low nibble, b in the high one (signed 4 bits).
   auto chromaOf = [](uint32_t block, uint32_t i) { return uint8_t(((i + 5 * block) & 15) | ((13 * i + block) & 15) << 4); };
-  // The documented multiplier of a nibble: 2^(n / 14) for the signed n, rounded to 1/1024.
+  // The documented multiplier of a nibble: 1 + n / 16 for the signed n.
   auto multiplier = [](uint32_t nibble) {
     const int n = nibble < 8 ? int(nibble) : int(nibble) - 16;
-    return std::round(std::exp2(n / 14.0) * 1024) / 1024;
+    return 1.0 + n / 16.0;
   };
   for (uint32_t block = 0; block < 2; ++block) {
     m.blockData.push_back(uint32_t(h[block][0]) | uint32_t(h[block][1]) << 16);
@@ -234,22 +234,10 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(y[i][c], yd[i][c], 1e-6 * std::abs(yd[i][c]) + 1e-12);
 }
 
-// The shaders compute the chroma multipliers (shaders/gi_chroma.glsl: round(2^(n / 14) * 1024) /
-// 1024) instead of indexing a table: that is the CPU's kChroma as long as exp2 is within the
-// values' distance from a rounding boundary, which this checks is at least 3e-5 relative.
-TEST(Compression, ChromaMultipliersAreTheShadersFormula) {
-  for (int n = -8; n <= 7; ++n) {
-    const float scaled = std::exp2(float(n) / 14.0f) * 1024.0f;
-    EXPECT_EQ(std::floor(scaled + 0.5f) / 1024.0f, kChroma[n & 15]) << n;
-    const double exact = std::exp2(n / 14.0) * 1024.0;
-    EXPECT_GT(std::abs(exact - std::floor(exact) - 0.5) / exact, 3e-5) << n;
-  }
-}
-
 // Colour that follows the receiver inside one block column (each row of each block its own
 // tint, up to +-30 % in r and b, which no row and column factor can hold): the chroma bytes
 // carry it, so each row's decoded light from each block keeps its colour to the multipliers'
-// rounding (steps of 2^(1/14), 5 %) and the map's fit, where a block's map alone would miss by
+// rounding (steps of 1/16, up to 3 % off) and the map's fit, where a block's map alone would miss by
 // up to 30 %.
 TEST(Compression, ChromaBytesFollowTheReceiversColour) {
   const uint32_t n = 64, B = 16;
