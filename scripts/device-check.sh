@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The GPU checks that lavapipe cannot make (README, Limits): on a machine with a Vulkan GPU,
+# runs the bench from .device/pack.tar.xz (scripts/device-pack.sh) on the built-in Cornell Box
+# at about 4k and 8k patches, side by side in one run:
+#  - the multi-bounce gather against the classic gathers (dense and sparse F), K = 1, 3, 8, inf
+#    (issue 3: 10x at K = 3, t(8) / t(1)), block16 and uncompressed;
+#  - temporal radiosity at Q = 8 and 32 against the gather (issue 5: 50x at N >= 8k, Q = 32).
+# Writes device-cornell.json, .csv and .log to $OUT (default out/device). QUICK=1: one small
+# configuration (a check of the pack itself, a minute on lavapipe). LIMIT: seconds (default 480).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${OUT:-out/device}
+mkdir -p "$out"
+[ -f .device/pack.tar.xz ] || { echo "device-check: .device/pack.tar.xz is missing: run scripts/device-pack.sh" >&2; exit 1; }
+dir=$(mktemp -d)
+if command -v xz > /dev/null; then
+  tar -C "$dir" -xJf .device/pack.tar.xz
+else  # no xz: Python's tarfile reads it
+  python3 -c 'import sys, tarfile; tarfile.open(sys.argv[1]).extractall(sys.argv[2])' .device/pack.tar.xz "$dir"
+fi
+export LD_LIBRARY_PATH="$dir/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+nvidia=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+if [ -z "${VK_DRIVER_FILES:-}${VK_ICD_FILENAMES:-}" ] && [ -f "$nvidia" ]; then export VK_DRIVER_FILES=$nvidia; fi
+if [ -n "${QUICK:-}" ]; then
+  args=(--patches 1024 --rays 256 --bounces 1,3 --compression block16 --samples 8 --frames 2)
+else
+  args=(--patches 4096,8192 --rays 1024 --bounces 1,3,8,inf --compression block16,none --samples 8,32 --frames 20)
+fi
+set -o pipefail
+# The Cornell Box by its path: the program's built-in path is this machine's checkout.
+timeout "${LIMIT:-480}" "$dir/bench" --scene content/cornell-box.gltf --size 512x512 --methods multibounce,iterative,iterative-sparse,temporal \
+  "${args[@]}" --no-reference --json "$out/device-cornell.json" 2>&1 | grep --line-buffered -v -E '^[a-z][a-z ]*: [0-9]+% \(' | tee "$out/device-cornell.log"
+rm -rf "$dir"
