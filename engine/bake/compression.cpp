@@ -130,10 +130,11 @@ class BlockEncoder {
     // row and column factors already hold the colour, snapping rows to the multipliers only
     // adds their rounding (measured, closed box, point light: 0.13 -> 0.17 % with chroma
     // always on).
-    const uint32_t W = 3 + bb / 4 + b_ / 4;
-    candidate_.resize(W);
+    // A block whose rows all snap to neutral bytes has one candidate.
     double neutral = 0, chroma = 0;
     const bool okNeutral = encodeWith(v, weight, false, words, neutral);
+    if (!chooseChroma(v)) return okNeutral;
+    candidate_.resize(3 + bb / 4 + b_ / 4);
     const bool okChroma = encodeWith(v, weight, true, candidate_.data(), chroma);
     if (okChroma && (!okNeutral || chroma < neutral)) {
       std::copy(candidate_.begin(), candidate_.end(), words);
@@ -143,16 +144,12 @@ class BlockEncoder {
   }
 
  private:
-  // One candidate encoding; error: sum over entries of the fit's weight times the squared
-  // difference of the decoded entry (chroma included) from v, over the channels.
-  bool encodeWith(const float* v, const double* weight, bool useChroma, uint32_t* words, double& error) {
+  // Each block row's chroma (its entries' summed colour, r and b against g, over the whole
+  // block's, which the map carries: the nearest multiplier of kChroma) into tint_; whether any
+  // row's is not neutral.
+  bool chooseChroma(const float* v) {
     const uint32_t bb = b_ * b_;
-    const float* original = v;
-    // Each block row's chroma (its entries' summed colour, r and b against g, over the whole
-    // block's, which the map carries: the nearest multiplier of kChroma), divided out of its
-    // entries before the map is fitted.
-    vd_.assign(v, v + 3 * bb);
-    chroma_.assign(b_, 0);
+    tint_.assign(b_, 0);
     rowSum_.assign(3 * b_, 0.0);
     double block[3] = {0, 0, 0};
     for (uint32_t i = 0; i < b_; ++i)
@@ -160,15 +157,32 @@ class BlockEncoder {
         for (uint32_t j = 0; j < b_; ++j) rowSum_[3 * i + c] += v[c * bb + i * b_ + j];
         block[c] += rowSum_[3 * i + c];
       }
-    for (uint32_t i = 0; i < b_ && useChroma; ++i) {
+    bool any = false;
+    for (uint32_t i = 0; i < b_; ++i) {
       const double* sum = &rowSum_[3 * i];
       if (!(sum[0] > 0 && sum[1] > 0 && sum[2] > 0)) continue;
       const int r = nearestChroma(sum[0] / sum[1] * block[1] / block[0]),
                 bl = nearestChroma(sum[2] / sum[1] * block[1] / block[2]);
-      chroma_[i] = uint8_t((r & 15) | (bl & 15) << 4);
+      tint_[i] = uint8_t((r & 15) | (bl & 15) << 4);
+      any = any || tint_[i] != 0;
+    }
+    return any;
+  }
+
+  // One candidate encoding, with tint_'s chroma bytes (useChroma) or neutral ones; error: sum over entries of the fit's weight times the squared
+  // difference of the decoded entry (chroma included) from v, over the channels.
+  bool encodeWith(const float* v, const double* weight, bool useChroma, uint32_t* words, double& error) {
+    const uint32_t bb = b_ * b_;
+    const float* original = v;
+    // The chroma is divided out of the entries before the map is fitted.
+    vd_.assign(v, v + 3 * bb);
+    chroma_.assign(b_, 0);
+    if (useChroma) chroma_ = tint_;
+    for (uint32_t i = 0; i < b_; ++i) {
+      if (chroma_[i] == 0) continue;
       for (uint32_t j = 0; j < b_; ++j) {
-        vd_[i * b_ + j] /= kChroma[r & 15];
-        vd_[2 * bb + i * b_ + j] /= kChroma[bl & 15];
+        vd_[i * b_ + j] /= kChroma[chroma_[i] & 15];
+        vd_[2 * bb + i * b_ + j] /= kChroma[chroma_[i] >> 4];
       }
     }
     v = vd_.data();
@@ -311,7 +325,8 @@ class BlockEncoder {
   std::vector<uint8_t> q_;
   std::vector<double> w_;
   std::vector<float> vd_;       // the block's entries with each row's chroma divided out
-  std::vector<uint8_t> chroma_;  // one byte per block row
+  std::vector<uint8_t> chroma_;  // one byte per block row, of the candidate being encoded
+  std::vector<uint8_t> tint_;    // chooseChroma()'s bytes
   std::vector<double> rowSum_;   // per block row and channel
   std::vector<uint32_t> candidate_;  // the chroma candidate's words
 };
