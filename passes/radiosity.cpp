@@ -277,7 +277,20 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
   if (options_.method != GiMethod::Iterative && bake.params.compression != bake::Compression::None &&
       bake.matrix.firstBounceSeparate) {
     firstBounceSeparate_ = true;
-    uploadFormFactors(ctx, bake.formFactors);
+    // With sender samples the first bounce's columns are (patch, sample) pairs and its input
+    // each sample's own B0, which gi inject then writes too.
+    senderSamples_ = !bake.senderFormFactors.rowStart.empty();
+    if (senderSamples_) {
+      const bake::SparseMatrix& Fs = bake.senderFormFactors;
+      if (Fs.rows != n_ || Fs.cols != uint64_t(n_) * samplesPerPatch_)
+        throw Error("radiosity: the bake's sender-sample form factors do not match its patches");
+      if (Fs.cols > ctx.properties().limits.maxTexelBufferElements)
+        throw Error("radiosity: " + std::to_string(Fs.cols) + " sender samples exceed the device's texel buffer size");
+      primarySamples_ = zeroed(ctx, VkDeviceSize(Fs.cols) * 16, "gi primary radiosity samples",
+                               VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+      primarySamplesView_ = texelView(ctx, primarySamples_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, 0, primarySamples_.size);
+    }
+    uploadFormFactors(ctx, senderSamples_ ? bake.senderFormFactors : bake.formFactors);
     firstBounce_ = vk::createComputePipeline(
         ctx, spv_gi_first_bounce_comp,
         computeBindings({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
@@ -295,7 +308,8 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       computeBindings({VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
                        VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
+                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}),
       sizeof(gpu::GiPush), "gi inject");
   spread_ = vk::createComputePipeline(
       ctx, uniformH_ ? std::span<const uint32_t>(spv_gi_spread_comp) : std::span<const uint32_t>(spv_gi_spread_wide_comp),
@@ -353,7 +367,8 @@ void RadiosityPasses::uploadFormFactors(const vk::Context& ctx, const bake::Spar
     throw Error("radiosity: the bake's form factors have inconsistent sparse rows");
   std::vector<uint32_t> entries(std::max<size_t>(2 * F.value.size(), 2), 0);
   for (size_t k = 0; k < F.value.size(); ++k) {
-    if (F.column[k] >= n_) throw Error("radiosity: a form factor in column " + std::to_string(F.column[k]));
+    if (F.column[k] >= F.cols || F.cols > uint64_t(n_) * std::max(1u, samplesPerPatch_))
+      throw Error("radiosity: a form factor in column " + std::to_string(F.column[k]) + " of " + std::to_string(F.cols));
     entries[2 * k] = F.column[k];
     std::memcpy(&entries[2 * k + 1], &F.value[k], 4);
   }
@@ -453,7 +468,8 @@ VkDeviceSize RadiosityPasses::bytes() const {
   VkDeviceSize total = 0;
   for (const vk::Buffer* b : {&uniforms_, &patches_, &samples_, &weights_, &primary_, &irradiance_, &ping_[0],
                               &ping_[1], &blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &scaled_, &dense_[0], &dense_[1],
-                              &dense_[2], &formFactorRows_, &formFactorEntries_, &vertexGatherStart_, &vertexGatherEntries_, &radiosity_})
+                              &dense_[2], &formFactorRows_, &formFactorEntries_, &vertexGatherStart_, &vertexGatherEntries_, &radiosity_,
+                              &primarySamples_})
     if (*b) total += b->size;
   if (temporal_) total += temporal_->bytes();
   return total;
@@ -462,6 +478,9 @@ VkDeviceSize RadiosityPasses::bytes() const {
 uint32_t RadiosityPasses::settleFrames() const { return temporal_ ? temporal_->settleFrames() : 1; }
 
 std::vector<glm::vec3> RadiosityPasses::readPrimary() const { return readVec4(primary_, n_); }
+std::vector<glm::vec3> RadiosityPasses::readPrimarySamples() const {
+  return senderSamples_ ? readVec4(primarySamples_, n_ * samplesPerPatch_) : std::vector<glm::vec3>{};
+}
 std::vector<glm::vec3> RadiosityPasses::readIrradiance() const { return readVec4(irradiance_, n_); }
 
 fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameUniforms& frame,
@@ -473,6 +492,8 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
   const fg::BufferHandle samples = import("gi samples", samples_);
   fg::BufferHandle b0 = import("gi primary radiosity", primary_);
   fg::BufferHandle h = import("gi patch irradiance", irradiance_);
+  fg::BufferHandle b0s;  // each sample's B0, for the first bounce's sender samples
+  if (senderSamples_) b0s = import("gi primary radiosity samples", primarySamples_);
   // The compressed gather's x = B0 * column colours, written by the injection too.
   fg::BufferHandle columns, x;
   if (compressed_) {
@@ -481,7 +502,7 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
   }
 
   struct Inject {
-    fg::BufferHandle ubo, patches, samples, b0, columns, x;
+    fg::BufferHandle ubo, patches, samples, b0, columns, x, b0s;
     fg::ImageHandle cubes, maps;
   };
   const auto& inject = graph.addPass<Inject>(
@@ -497,6 +518,7 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
           d.columns = b.read(columns, fg::Access::StorageReadCompute);
           d.x = b.write(x, fg::Access::StorageWriteCompute);
         }
+        if (senderSamples_) d.b0s = b.write(b0s, fg::Access::StorageWriteCompute);
       },
       [this](const Inject& d, fg::PassContext& pc) {
         vkCmdBindPipeline(pc.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, inject_.pipeline);
@@ -513,15 +535,18 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
             // buffers the pass already declares.
             .buffer(6, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(compressed_ ? d.columns : d.patches))
             .buffer(7, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(compressed_ ? d.x : d.b0))
+            // Without sender samples (counts.w bit 2 clear) binding 8 is not touched either.
+            .buffer(8, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(senderSamples_ ? d.b0s : d.b0))
             .push(ctx_, pc.cmd, inject_);
         gpu::GiPush push{};
         const uint32_t perGroup = kGroup / samplesPerPatch_;  // whole patches per workgroup
-        push.counts = glm::uvec4(n_, samplesPerPatch_, perGroup, compressed_ ? 1u : 0u);
+        push.counts = glm::uvec4(n_, samplesPerPatch_, perGroup, (compressed_ ? 1u : 0u) | (senderSamples_ ? 2u : 0u));
         pushConstants(pc.cmd, inject_, push);
         vkCmdDispatch(pc.cmd, (n_ + perGroup - 1) / perGroup, 1, 1);
       });
   b0 = inject.b0;
   x = inject.x;
+  if (senderSamples_) b0s = inject.b0s;
 
   if (temporal_)
     h = temporal_->addToGraph(graph, b0, h);
@@ -529,7 +554,7 @@ fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameU
     addGather(graph, compressed_ ? x : b0, h);
   else
     addBounces(graph, patches, b0, h);
-  if (firstBounceSeparate_) addFirstBounce(graph, b0, h);
+  if (firstBounceSeparate_) addFirstBounce(graph, senderSamples_ ? b0s : b0, h);
 
   if (radiosity_) return addVertexGather(graph, b0, h, patches, vertexIndirect);
 
@@ -760,7 +785,7 @@ void RadiosityPasses::addFirstBounce(fg::Graph& graph, fg::BufferHandle b0, fg::
           vk::DescriptorWrites()
               .buffer(0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.starts))
               .texelBuffer(1, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, formFactorViews_[&c - formFactorChunks_.data()])
-              .texelBuffer(2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, primaryView_)
+              .texelBuffer(2, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, senderSamples_ ? primarySamplesView_ : primaryView_)
               .buffer(3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, pc.buffer(d.h))
               .push(ctx_, pc.cmd, firstBounce_);
           gpu::GiPush push{};

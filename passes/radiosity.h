@@ -127,6 +127,8 @@ class RadiosityPasses {
   const TemporalGather* temporal() const { return temporal_.get(); }
   // Of the last GI frame (waits for nothing: call after the frame's fence).
   std::vector<glm::vec3> readPrimary() const;     // B0 per patch
+  // B0 per sample point (patch-major) where the first bounce gathers sender samples, else empty
+  std::vector<glm::vec3> readPrimarySamples() const;
   std::vector<glm::vec3> readIrradiance() const;  // H per patch
 
  private:
@@ -170,6 +172,11 @@ class RadiosityPasses {
   std::vector<Chunk> formFactorChunks_;
   std::vector<VkBufferView> formFactorViews_;
   bool firstBounceSeparate_ = false;
+  // The first bounce over sender samples (bake.senderFormFactors): each sample's B0, written by
+  // gi inject and read by gi first bounce through primarySamplesView_.
+  bool senderSamples_ = false;
+  vk::Buffer primarySamples_;
+  VkBufferView primarySamplesView_ = VK_NULL_HANDLE;
   std::vector<Chunk> chunks_;
   VkSampler shadowSampler_ = VK_NULL_HANDLE;
   std::unique_ptr<TemporalGather> temporal_;

@@ -20,8 +20,11 @@ layout(set = 0, binding = 4, std430) readonly buffer Samples { GiSample samples[
 layout(set = 0, binding = 5, std430) writeonly buffer Primary { vec4 b0[]; };
 layout(set = 0, binding = 6, std430) readonly buffer ColumnColour { vec4 columnColour[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Scaled { vec4 x[]; };  // padding stays 0
+// Each sample point's own B0 (the first bounce's senders, bake::computeSenderSampleFormFactors).
+layout(set = 0, binding = 8, std430) writeonly buffer PrimarySamples { vec4 b0s[]; };
 
-// counts = (patches, points per patch s (1..64), patches per workgroup (64 / s), write x)
+// counts = (patches, points per patch s (1..64), patches per workgroup (64 / s),
+//           1: write x | 2: write b0s)
 layout(push_constant) uniform Push { GiPush push; };
 
 #include "direct_light.glsl"
@@ -39,6 +42,10 @@ void main() {
     e = directIrradiance(p.position.xyz, p.normal.xyz);
   }
   pointIrradiance[local] = e;
+  if ((push.counts.w & 2u) != 0u && local < perGroup * s && point < push.counts.x * s) {
+    uint owner = point / s;
+    b0s[point] = vec4(patches[owner].albedo.rgb * e + patches[owner].emission.rgb, 0.0);
+  }
   barrier();
   uint i = first + local;
   if (local >= perGroup || i >= push.counts.x) return;
@@ -47,5 +54,5 @@ void main() {
   sum /= float(s);
   vec3 b = patches[i].albedo.rgb * sum + patches[i].emission.rgb;
   b0[i] = vec4(b, 0.0);
-  if (push.counts.w != 0u) x[i] = vec4(b * columnColour[i].rgb, 0.0);
+  if ((push.counts.w & 1u) != 0u) x[i] = vec4(b * columnColour[i].rgb, 0.0);
 }

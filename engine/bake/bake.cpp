@@ -84,6 +84,13 @@ Bake bakeScene(const scene::Scene& source, const BakeParams& params, scene::Scen
     bake.stageSeconds.emplace_back("compression", secondsSince(start));
     progress.throwIfCancelled();
 
+    if (bake.matrix.firstBounceSeparate && params.senderSamples) {
+      start = Clock::now();
+      bake.senderFormFactors = computeSenderSampleFormFactors(render, bake.patches, params.formFactors, progress);
+      bake.stageSeconds.emplace_back("sender samples", secondsSince(start));
+      progress.throwIfCancelled();
+    }
+
     // Always (0.48x the block16 matrix's bytes, a small part of the bake's time), so that a
     // bake serves every GI method.
     start = Clock::now();

@@ -27,6 +27,10 @@ struct BakeParams {
   // Whether the compressed matrix leaves the first bounce to an exact gather over F's
   // non-zeros (compression.h, FirstBounce). Part of the bake's identity.
   FirstBounce firstBounce = FirstBounce::Auto;
+  // Where the first bounce is outside the matrix: gather it from the senders' injection samples
+  // (form_factors.h, computeSenderSampleFormFactors) instead of their patches' mean radiosity.
+  // Part of the bake's identity.
+  bool senderSamples = true;
   VertexGatherOptions vertexGather;  // rays 0: none; seed and jobs: formFactors' are used
 };
 
@@ -40,6 +44,8 @@ struct Bake {
   RowAliasTables aliasTables;  // compression != None: the two-level tables over `matrix`
   DenseRGB dense;           // compression == None
   SparseMatrix vertexGather;  // params.vertexGather.rays > 0: render vertices x patches (form_factors.h)
+  // matrix.firstBounceSeparate and params.senderSamples: patches x (patch, sample) columns
+  SparseMatrix senderFormFactors;
   std::vector<std::pair<std::string, double>> stageSeconds;  // "patches", "form factors", ...
 };
 

@@ -207,6 +207,8 @@ std::string paramDifferences(const BakeParams& made, const BakeParams& asked) {
     differ("drop budget " + floatText(made.dropBudget), floatText(asked.dropBudget));
   if (made.compression != Compression::None && made.firstBounce != asked.firstBounce)
     differ("first bounce " + firstBounceName(made.firstBounce), firstBounceName(asked.firstBounce));
+  if (made.compression != Compression::None && made.senderSamples != asked.senderSamples)
+    differ(std::string("sender samples ") + (made.senderSamples ? "on" : "off"), asked.senderSamples ? "on" : "off");
   return out;
 }
 
@@ -346,6 +348,40 @@ std::string checkBake(const Bake& b, bool otherMatrixEmpty) {
     const RowAliasTables& T = b.aliasTables;
     if (!(T.n == 0 && T.rowWeight.empty() && T.entries.empty()))
       if (std::string e = checkRowAliasTables(T, M); !e.empty()) return e;
+  }
+  // Sender samples: exactly where the first bounce is outside the matrix and they are asked
+  // for; patches x (patch, sample) columns whose sums per patch are F's entries.
+  const SparseMatrix& Fs = b.senderFormFactors;
+  const bool wantsSenders = b.params.compression != Compression::None && M.firstBounceSeparate && b.params.senderSamples;
+  if (!wantsSenders) {
+    if (Fs.rows != 0 || Fs.cols != 0 || !Fs.rowStart.empty() || !Fs.column.empty() || !Fs.value.empty())
+      return "sender-sample form factors in a bake that does not use them";
+  } else {
+    const uint64_t S = ps.samplesPerPatch;
+    if (Fs.rows != n || Fs.cols != n * S)
+      return "sender-sample form factors are " + std::to_string(Fs.rows) + "x" + std::to_string(Fs.cols) + " for " +
+             std::to_string(n) + " patches of " + std::to_string(S) + " samples";
+    if (Fs.value.size() != Fs.column.size()) return "sender-sample values and columns differ in number";
+    if (std::string e = checkOffsets(Fs.rowStart, uint64_t(n) + 1, Fs.column.size(), "sender-sample rowStart"); !e.empty())
+      return e;
+    const SparseMatrix& F = b.formFactors;
+    if (F.rowStart.size() != n + 1 || F.column.size() != F.value.size() || F.rowStart.back() != F.column.size())
+      return "sender-sample form factors without consistent form factors";
+    for (uint64_t r = 0; r < n; ++r) {
+      uint64_t f = F.rowStart[r];
+      for (uint64_t k = Fs.rowStart[r]; k < Fs.rowStart[r + 1];) {
+        const uint32_t j = Fs.column[k] / uint32_t(S);
+        double sum = 0;
+        for (; k < Fs.rowStart[r + 1] && Fs.column[k] / S == j; ++k) {
+          if (!(finite(Fs.value[k]) && Fs.value[k] > 0) || (k > Fs.rowStart[r] && Fs.column[k] <= Fs.column[k - 1]))
+            return "sender-sample row " + std::to_string(r) + " has an entry out of order or not positive";
+          sum += Fs.value[k];
+        }
+        while (f < F.rowStart[r + 1] && F.column[f] < j) ++f;
+        if (f >= F.rowStart[r + 1] || F.column[f] != j || std::abs(sum - F.value[f]) > 1e-5 * F.value[f] + 1e-9)
+          return "sender-sample row " + std::to_string(r) + " does not add up to F's entry of patch " + std::to_string(j);
+      }
+    }
   }
   const SparseMatrix& G = b.vertexGather;
   if (b.params.vertexGather.rays == 0) {
@@ -508,6 +544,7 @@ void writePayload(Writer& w, const Bake& b) {
   w.put(D.n);
   for (const auto& c : D.channel) w.putArray(c);
   putSparse(w, b.vertexGather);
+  putSparse(w, b.senderFormFactors);
 
   w.put<uint64_t>(b.stageSeconds.size());
   for (const auto& [name, seconds] : b.stageSeconds) {
@@ -533,7 +570,7 @@ void fillHeader(uint8_t* h, uint64_t sceneHash, const BakeParams& p, uint64_t pa
   storeLittle<uint32_t>(h + 60, p.vertexGather.rays);
   storeLittle<uint64_t>(h + 64, payloadBytes);
   storeLittle<float>(h + 80, p.dropBudget);
-  storeLittle<uint32_t>(h + 84, uint32_t(p.firstBounce));
+  storeLittle<uint32_t>(h + 84, uint32_t(p.firstBounce) | (p.senderSamples ? kSenderSamplesBit : 0u));
   storeLittle<uint64_t>(h + kBakePayloadChecksumOffset, payloadSum);
   storeLittle<uint64_t>(h + kBakeHeaderChecksumOffset, bakeChecksum(h, kBakeHeaderBytes));
 }
@@ -705,6 +742,7 @@ void readPayload(Reader& r, Bake& b) {
   D.n = r.get<uint32_t>();
   for (auto& c : D.channel) r.getArray(c, "dense matrix");
   getSparse(r, b.vertexGather, "vertex-gather");
+  getSparse(r, b.senderFormFactors, "sender-sample");
 
   b.stageSeconds.resize(r.count(kMinStageBytes, "stage times"));
   for (auto& [name, seconds] : b.stageSeconds) {
@@ -777,9 +815,10 @@ BakeFileResult readChecked(const fs::path& path, uint64_t sceneHash, const BakeP
   made.dropBudget = loadLittle<float>(header + 80);
   if (!validDropBudget(made.dropBudget))
     throw CorruptFile("drop budget " + floatText(made.dropBudget));
-  const uint32_t firstBounce = loadLittle<uint32_t>(header + 84);
-  if (firstBounce > uint32_t(FirstBounce::InMatrix)) throw CorruptFile("first-bounce code " + std::to_string(firstBounce));
+  const uint32_t firstBounceWord = loadLittle<uint32_t>(header + 84), firstBounce = firstBounceWord & ~kSenderSamplesBit;
+  if (firstBounce > uint32_t(FirstBounce::InMatrix)) throw CorruptFile("first-bounce code " + std::to_string(firstBounceWord));
   made.firstBounce = FirstBounce(firstBounce);
+  made.senderSamples = (firstBounceWord & kSenderSamplesBit) != 0;
   const uint64_t payloadBytes = loadLittle<uint64_t>(header + 64);
   const uint64_t payloadSum = loadLittle<uint64_t>(header + kBakePayloadChecksumOffset);
   if (payloadBytes > size - headerBytes)

@@ -24,7 +24,8 @@
 //   64  u64     payload bytes (the file is exactly header + payload bytes)
 //   72  u64     bakeChecksum() of the payload
 //   80  f32     BakeParams::dropBudget (version 8)
-//   84  u32     BakeParams::firstBounce (0 auto, 1 separate, 2 in the matrix; version 9)
+//   84  u32     BakeParams::firstBounce (0 auto, 1 separate, 2 in the matrix; version 9), plus
+//               kSenderSamplesBit where BakeParams::senderSamples (version 11)
 // Payload: every array is a u64 element count followed by its elements; the order is that
 // of the Bake's fields (see bake_file.cpp, writePayload()).
 #include <cstddef>
@@ -42,8 +43,10 @@ namespace bounce::bake {
 // 7: the vertex gather (rays in the header, its sparse rows after the dense matrix);
 // 8: block dropping (the drop budget in the header) and exact row sums;
 // 9: the first bounce outside the matrix (its mode in the header, the matrix's flag after its
-// global scale); 10: a chroma byte per block row in every block
-constexpr uint32_t kBakeFileVersion = 10;
+// global scale); 10: a chroma byte per block row in every block; 11: the sender-sample form
+// factors (their flag in the header, their sparse rows after the vertex gather's)
+constexpr uint32_t kBakeFileVersion = 11;
+constexpr uint32_t kSenderSamplesBit = 0x100;
 constexpr uint32_t kBakeHeaderBytes = 88;
 constexpr size_t kBakeHeaderChecksumOffset = 16;
 constexpr size_t kBakePayloadChecksumOffset = 72;

@@ -26,6 +26,7 @@ namespace {
 
 constexpr const char* kStage = "form factors";
 constexpr const char* kVertexGatherStage = "vertex gather";
+constexpr const char* kSenderStage = "sender samples";
 constexpr uint32_t kMinRays = 16, kMaxRays = 1u << 20;
 // Per-triangle hit info: the patch in the low 31 bits, this bit when a hit on the back side counts
 // too (double-sided material).
@@ -332,6 +333,9 @@ struct Tracer {
   RTCScene rtc;
   const std::vector<uint32_t>* const* hitInfo;  // per Embree geometry ID: per primID
   const std::vector<uint32_t>* firstTriangle = nullptr;  // vertex gather: per vertex, its first triangle
+  // Sender samples: counts go to (patch j, the nearest of j's samplesPerPatch samples to the hit
+  // point), column j * samplesPerPatch + s, instead of to j.
+  bool senderSamples = false;
 
   // Traces sc.rays[0..n) and counts their hits per patch (sc.count, sc.touched).
   void countHits(Scratch& sc, uint32_t n) const {
@@ -347,8 +351,23 @@ struct Tracer {
       float facing = rh.ray.dir_x * rh.hit.Ng_x + rh.ray.dir_y * rh.hit.Ng_y + rh.ray.dir_z * rh.hit.Ng_z;
       if (!(facing < 0) && !(info & kBackCounts)) continue;  // the back of a one-sided surface absorbs
       uint32_t j = info & kPatchMask;
+      if (senderSamples) j = nearestSample(j, rh);
       if (sc.count[j]++ == 0) sc.touched.push_back(j);
     }
+  }
+
+  // The column of the sample of patch j nearest to the hit of rh.
+  uint32_t nearestSample(uint32_t j, const RTCRayHit& rh) const {
+    const uint32_t S = ps.samplesPerPatch;
+    const glm::vec3 hit(rh.ray.org_x + rh.ray.tfar * rh.ray.dir_x, rh.ray.org_y + rh.ray.tfar * rh.ray.dir_y,
+                        rh.ray.org_z + rh.ray.tfar * rh.ray.dir_z);
+    uint32_t best = 0;
+    float bestDistance = INFINITY;
+    for (uint32_t m = 0; m < S; ++m) {
+      const glm::vec3 d = ps.samples[size_t(j) * S + m].position - hit;
+      if (const float dd = glm::dot(d, d); dd < bestDistance) bestDistance = dd, best = m;
+    }
+    return j * S + best;
   }
 
   // Appends the counted row (count / R per patch hit, columns ascending) and clears the counts.
@@ -681,6 +700,28 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   progress(kStage, 1.0);
+  return F;
+}
+
+SparseMatrix computeSenderSampleFormFactors(const scene::Scene& renderScene, const PatchSet& patches,
+                                            const FormFactorOptions& options, const Progress& progress) {
+  validate(renderScene, patches, options);
+  const uint32_t N = uint32_t(patches.size()), S = patches.samplesPerPatch;
+  if (S == 0 || patches.samples.size() != size_t(N) * S)
+    throw Error("form factors: " + std::to_string(patches.samples.size()) + " samples for " + std::to_string(N) +
+                " patches of " + std::to_string(S));
+  if (uint64_t(N) * S > kPatchMask) throw Error("form factors: too many sender samples");
+  progress.throwIfCancelled();
+  progress(kSenderStage, 0.0);
+  RayScene rs;
+  buildRayScene(renderScene, patches, rs);
+  progress.throwIfCancelled();
+  Tracer tracer{renderScene, patches, options, rs.rtc.get(), rs.hitInfoById};
+  tracer.senderSamples = true;
+  SparseMatrix F = traceRows(N, N * S, N * S, options.jobs, kSenderStage, progress,
+                             [&](uint32_t i, Scratch& sc, RowBlock& out) { tracer.tracePatch(i, sc, out); });
+  checkDevice(rs.device.get(), "tracing");
+  progress(kSenderStage, 1.0);
   return F;
 }
 

@@ -51,6 +51,16 @@ SparseMatrix computeFormFactors(const scene::Scene& renderScene, const PatchSet&
                                 const FormFactorOptions& options, const Progress& progress = {},
                                 FormFactorStats* stats = nullptr);
 
+// The same rays as computeFormFactors() (so the same options give F's rays), each hit counted
+// at the sender's sample nearest to the hit point: rows are patches, column j * S + s is
+// sample s of patch j (S = patches.samplesPerPatch), and summing a row's columns of patch j
+// gives F_ij exactly. The first bounce gathered over these columns and the samples' own
+// radiosity sees where on a sender the light falls (sun and shadow inside one patch), which
+// the patch's mean radiosity loses (measured, Sponza 5k patches, the first bounce of the
+// patches on screen against the path tracer's: patch means 0.79-0.86, 8 samples 0.91).
+SparseMatrix computeSenderSampleFormFactors(const scene::Scene& renderScene, const PatchSet& patches,
+                                            const FormFactorOptions& options, const Progress& progress = {});
+
 // Vertex gather (the final gather of radiosity): per render vertex, cosine-weighted rays about
 // its normal (a degenerate normal: its first patch's) from the vertex lifted like a patch's
 // ray origins, with the form factors' hit rules; G_vj = the fraction of v's rays that reach

@@ -122,6 +122,12 @@ void expectSameBake(const Bake& a, const Bake& b) {
   EXPECT_EQ(a.vertexGather.rowStart, b.vertexGather.rowStart);
   EXPECT_EQ(a.vertexGather.column, b.vertexGather.column);
   EXPECT_EQ(a.vertexGather.value, b.vertexGather.value);
+  EXPECT_EQ(a.params.senderSamples, b.params.senderSamples);
+  EXPECT_EQ(a.senderFormFactors.rows, b.senderFormFactors.rows);
+  EXPECT_EQ(a.senderFormFactors.cols, b.senderFormFactors.cols);
+  EXPECT_EQ(a.senderFormFactors.rowStart, b.senderFormFactors.rowStart);
+  EXPECT_EQ(a.senderFormFactors.column, b.senderFormFactors.column);
+  EXPECT_EQ(a.senderFormFactors.value, b.senderFormFactors.value);
   EXPECT_EQ(a.sceneHash, b.sceneHash);
   const PatchSet &p = a.patches, &q = b.patches;
   EXPECT_EQ(p.patchSize, q.patchSize);
@@ -548,6 +554,7 @@ TEST_F(BakeFileTest, DropBudgetOutOfRangeIsCorrupt) {
 TEST_F(BakeFileTest, FirstBounceRoundTripStaleAndCorrupt) {
   Bake b = syntheticBake(Compression::Block16);
   b.params.firstBounce = FirstBounce::Separate;
+  b.params.senderSamples = false;  // SenderSamplesRoundTripStaleAndCorrupt has them
   b.matrix.firstBounceSeparate = true;
   const fs::path file = dir_ / "first.bounce-bake";
   writeBakeFile(file, b);
@@ -581,6 +588,58 @@ TEST_F(BakeFileTest, FirstBounceRoundTripStaleAndCorrupt) {
   Bake bad = b;
   bad.params.firstBounce = FirstBounce::InMatrix;
   EXPECT_THROW(writeBakeFile(dir_ / "bad.bounce-bake", bad), Error);
+}
+
+// The first bounce over sender samples: F's entries split over (patch, sample) columns, stored
+// and checked against F; another setting is stale, sums that differ from F or missing rows are
+// not written.
+TEST_F(BakeFileTest, SenderSamplesRoundTripStaleAndCorrupt) {
+  Bake b = syntheticBake(Compression::Block16);
+  b.params.firstBounce = FirstBounce::Separate;
+  b.params.senderSamples = true;
+  b.matrix.firstBounceSeparate = true;
+  const uint32_t n = uint32_t(b.patches.size()), S = b.patches.samplesPerPatch;
+  ASSERT_GT(S, 1u);
+  SparseMatrix& Fs = b.senderFormFactors;
+  Fs.rows = n;
+  Fs.cols = uint64_t(n) * S;
+  Fs.rowStart.push_back(0);
+  const SparseMatrix& F = b.formFactors;
+  for (uint32_t i = 0; i < n; ++i) {
+    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) {
+      const float quarter = 0.25f * F.value[k];
+      Fs.column.push_back(F.column[k] * S);
+      Fs.value.push_back(quarter);
+      Fs.column.push_back(F.column[k] * S + S - 1);
+      Fs.value.push_back(F.value[k] - quarter);
+    }
+    Fs.rowStart.push_back(Fs.value.size());
+  }
+  ASSERT_FALSE(Fs.value.empty());
+  const fs::path file = dir_ / "senders.bounce-bake";
+  writeBakeFile(file, b);
+  BakeFileResult r = readBakeFile(file, b.sceneHash, b.params);
+  ASSERT_EQ(r.state, BakeFileState::Ok) << r.message;
+  expectSameBake(b, *r.bake);
+  BakeParams p = b.params;
+  p.senderSamples = false;
+  r = readBakeFile(file, b.sceneHash, p);
+  EXPECT_EQ(r.state, BakeFileState::Stale) << r.message;
+  EXPECT_NE(r.message.find("made for sender samples on, off asked"), std::string::npos) << r.message;
+  Bake wrongSum = b;
+  wrongSum.senderFormFactors.value[0] *= 2;
+  try {
+    writeBakeFile(dir_ / "bad.bounce-bake", wrongSum);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("does not add up to F's entry"), std::string::npos) << e.what();
+  }
+  Bake missing = b;
+  missing.senderFormFactors = {};
+  EXPECT_THROW(writeBakeFile(dir_ / "bad.bounce-bake", missing), Error);
+  Bake unused = b;
+  unused.params.senderSamples = false;
+  EXPECT_THROW(writeBakeFile(dir_ / "bad.bounce-bake", unused), Error);
 }
 
 TEST_F(BakeFileTest, AnotherFormatVersionIsStale) {

@@ -226,6 +226,7 @@ TEST_F(GiGpu, FirstBounceOutsideTheMatrix) {
   const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
   bake::BakeParams params = smallParams(bake::Compression::Block16);
   params.firstBounce = bake::FirstBounce::Separate;
+  params.senderSamples = false;  // the patches' B0 (FirstBounceOverSenderSamples: the samples')
   Baked b;
   b.bake = bake::bakeScene(source, params, &b.render);
   ASSERT_TRUE(b.bake.matrix.firstBounceSeparate);
@@ -267,6 +268,72 @@ TEST_F(GiGpu, FirstBounceOutsideTheMatrix) {
     std::vector<glm::dvec3> expected = bake::multiply(b.bake.formFactors, tb0);
     for (size_t i = 0; i < expected.size(); ++i) expected[i] += glm::dvec3(estimate[i]);
     EXPECT_LT(worstRelative(th, expected), 1e-4) << "temporal frame " << f;
+  }
+}
+
+// The first bounce over sender samples: F's rows split over (patch, sample) columns by the same
+// rays, each sample's own B0 from gi inject; H = the blocks' part + F_s B0_s (the CPU decode and
+// sum) for the gather and the temporal method, and still within the bound of the exact
+// (patch-level) solution.
+TEST_F(GiGpu, FirstBounceOverSenderSamples) {
+  const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
+  bake::BakeParams params = smallParams(bake::Compression::Block16);
+  params.firstBounce = bake::FirstBounce::Separate;
+  ASSERT_TRUE(params.senderSamples);
+  Baked b;
+  b.bake = bake::bakeScene(source, params, &b.render);
+  const bake::SparseMatrix &F = b.bake.formFactors, &Fs = b.bake.senderFormFactors;
+  const uint32_t n = uint32_t(b.bake.patches.size()), S = b.bake.patches.samplesPerPatch;
+  ASSERT_EQ(Fs.rows, n);
+  ASSERT_EQ(Fs.cols, uint64_t(n) * S);
+  EXPECT_GT(Fs.nonZeros(), F.nonZeros());
+  // The same rays: each row's sample columns of patch j add up to F_ij.
+  for (uint32_t i = 0; i < n; ++i) {
+    std::vector<double> sum(n, 0.0);
+    for (uint64_t k = Fs.rowStart[i]; k < Fs.rowStart[i + 1]; ++k) sum[Fs.column[k] / S] += Fs.value[k];
+    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) {
+      ASSERT_NEAR(sum[F.column[k]], F.value[k], 1e-6 * F.value[k]) << i << ", " << F.column[k];
+      sum[F.column[k]] = 0;
+    }
+    for (double v : sum) ASSERT_EQ(v, 0.0) << "row " << i << " has sample columns of a patch F lacks";
+  }
+  passes::Renderer r(ctx(), b.render, {}, &b.bake);
+  r.renderOffscreen(cornellFrame(b.render), {64, 64}, false);
+  EXPECT_TRUE(hasPass(r.plan(), "gi first bounce"));
+  const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), b0s = r.radiosity()->readPrimarySamples(),
+                               h = r.radiosity()->readIrradiance();
+  ASSERT_EQ(b0s.size(), size_t(n) * S);
+  for (uint32_t i = 0; i < n; ++i) {  // the patch's B0 is its samples' mean
+    glm::dvec3 mean(0);
+    for (uint32_t k = 0; k < S; ++k) mean += glm::dvec3(b0s[size_t(i) * S + k]) / double(S);
+    for (int c = 0; c < 3; ++c) ASSERT_NEAR(mean[c], b0[i][c], 1e-5 * std::abs(b0[i][c]) + 1e-9) << i;
+  }
+  std::vector<glm::dvec3> expected = bake::multiply(b.bake.matrix, b0);
+  const std::vector<glm::dvec3> first = bake::multiply(Fs, b0s);
+  for (uint32_t i = 0; i < n; ++i) expected[i] += first[i];
+  EXPECT_LT(worstRelative(h, expected), 1e-4);
+  const std::vector<glm::dvec3> patchLevel = bake::multiplyTransport(b.bake.matrix, F, b0);
+  const double fromPatches = meanRelative(h, patchLevel);
+  const std::vector<glm::dvec3> exact = bake::referenceIndirect(F, albedos(b.bake), b0, bake::kInfiniteBounces);
+  const double meanErr = meanRelative(h, exact);
+  EXPECT_GT(fromPatches, 1e-4) << "the samples' light differs from their patches' mean";
+  EXPECT_LT(meanErr, 0.05);
+  std::printf("sender samples: %.2fx F's non-zeros; H %.3f %% from the patches' B0, %.3f %% from the exact solution\n",
+              double(Fs.nonZeros()) / double(F.nonZeros()), 100 * fromPatches, 100 * meanErr);
+
+  passes::RendererSettings temporal;
+  temporal.gi.method = passes::GiMethod::Temporal;
+  temporal.gi.temporal.samples = 16;
+  passes::Renderer rt(ctx(), b.render, temporal, &b.bake);
+  bake::TemporalEstimator cpu(b.bake.matrix, b.bake.aliasTables, temporal.gi.temporal);
+  for (int f = 0; f < 3; ++f) {
+    rt.renderOffscreen(cornellFrame(b.render), {32, 32}, false);
+    const std::vector<glm::vec3> tb0 = rt.radiosity()->readPrimary(), tb0s = rt.radiosity()->readPrimarySamples(),
+                                 th = rt.radiosity()->readIrradiance();
+    const std::vector<glm::vec3>& estimate = cpu.step(tb0);
+    std::vector<glm::dvec3> want = bake::multiply(Fs, tb0s);
+    for (size_t i = 0; i < want.size(); ++i) want[i] += glm::dvec3(estimate[i]);
+    EXPECT_LT(worstRelative(th, want), 1e-4) << "temporal frame " << f;
   }
 }
 
