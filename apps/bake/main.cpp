@@ -75,7 +75,14 @@ void printSummary(const bake::Bake& b, const scene::Scene& source) {
     std::printf("blocks        %llu of %llu stored (%ux%u, drop budget %g)%s\n", (unsigned long long)b.matrix.blockCount(),
                 (unsigned long long)b.matrix.blockRows * b.matrix.blockRows, b.matrix.blockSize, b.matrix.blockSize,
                 double(b.params.dropBudget),
-                b.matrix.firstBounceSeparate ? ", first bounce gathered from F's non-zeros (counted in stored)" : "");
+                !b.matrix.firstBounceSeparate ? ""
+                : b.senderFormFactors.rowStart.empty()
+                    ? ", first bounce gathered from F's non-zeros (counted in stored)"
+                    : ", first bounce gathered over sender samples (F's non-zeros counted in stored)");
+  if (!b.senderFormFactors.rowStart.empty())
+    std::printf("sender samples %llu non-zeros over %u samples per patch (%s on the GPU, in place of F's)\n",
+                (unsigned long long)b.senderFormFactors.nonZeros(), b.patches.samplesPerPatch,
+                mib(8 * b.senderFormFactors.nonZeros()).c_str());
   std::printf("stages       ");
   double total = 0;
   for (const auto& [stage, seconds] : b.stageSeconds) {

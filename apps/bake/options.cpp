@@ -28,6 +28,8 @@ usage: bake [options]
   --first-bounce M     auto (default), separate or in-matrix: whether the compressed matrix
                        leaves the first bounce to an exact gather over F's non-zeros (auto:
                        where they weigh at most a quarter of the blocks; see README)
+  --sender-samples S   on (default) or off: where the first bounce is outside the matrix,
+                       gather it over the senders' injection samples or their patches' mean
   --seed N             random seed of the form-factor rays (default 1)
   --jobs N             threads, 1..1024 (default: all cores)
   --out FILE           bake file (default: bake/<scene file name>.bounce-bake)
@@ -53,6 +55,7 @@ bake::BakeParams Options::params() const {
   p.compression = compression;
   p.dropBudget = dropBudget;
   p.firstBounce = firstBounce;
+  p.senderSamples = senderSamples;
   return p;
 }
 
@@ -90,6 +93,7 @@ Options parseOptions(const std::vector<std::string>& args) {
       else throw Error("--compression " + v + ": use block16, block8 or none");
     } else if (a == "--drop-budget") o.dropBudget = cli::dropBudget(a, value());
     else if (a == "--first-bounce") o.firstBounce = cli::firstBounce(a, value());
+    else if (a == "--sender-samples") o.senderSamples = cli::onOff(a, value());
     else if (a == "--seed") o.seed = number<uint32_t>(a, value(), 0, 0xffffffffu);
     else if (a == "--jobs") o.jobs = number<unsigned>(a, value(), 1, 1024);
     else if (a == "--out") {

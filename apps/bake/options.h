@@ -21,6 +21,7 @@ struct Options {
   bake::Compression compression = bake::Compression::Block16;
   float dropBudget = bake::BakeParams{}.dropBudget;
   bake::FirstBounce firstBounce = bake::FirstBounce::Auto;  // --first-bounce
+  bool senderSamples = true;                                // --sender-samples
   uint32_t seed = bake::FormFactorOptions{}.seed;
   unsigned jobs = 0;            // 0: all cores
   std::filesystem::path out;    // empty: bake/<scene file stem>.bounce-bake

@@ -472,6 +472,8 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       std::map<int, double> mbMs, iterMs, sparseMs, mbGatherMs, iterGatherMs, sparseGatherMs;
       double temporalMs = 0, temporalGatherMs = 0, temporalGatherRatio = 0;
       double denseBytes = 0, compressedBytes = 0, errMean = 0, errMax = 0, errEnergy = 0, errMeanLit = 0;
+      bake::SparseMatrix senderFormFactors;  // computed where a format first needs it
+      double senderSeconds = 0;
       for (int K : o.bounces) {
         if (g_interrupted) throw bake::Cancelled();
         bake::TransportStats ts;
@@ -487,18 +489,21 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
           bake::Compression c;
           float dropBudget;
           bake::FirstBounce firstBounce;
+          bool senderSamples;
         };
         std::vector<Format> formats;
         for (bake::Compression c : compressions)
-          if (c == bake::Compression::None) formats.push_back({c, 0.0f, bake::FirstBounce::InMatrix});
+          if (c == bake::Compression::None) formats.push_back({c, 0.0f, bake::FirstBounce::InMatrix, false});
           else
             for (float d : o.dropBudgets)
-              for (bake::FirstBounce f : o.firstBounces) formats.push_back({c, d, f});
-        for (const auto& [c, dropBudget, firstBounce] : formats) {
-          // The first drop budget's and first-bounce mode's records feed the summaries, the
-          // temporal method and the vertex gather.
+              for (bake::FirstBounce f : o.firstBounces)
+                for (bool sv : o.senderSamples) formats.push_back({c, d, f, sv});
+        for (const auto& [c, dropBudget, firstBounce, senderSamples] : formats) {
+          // The first drop budget's, first-bounce mode's and sender setting's records feed the
+          // summaries, the temporal method and the vertex gather.
           const bool first = c == bake::Compression::None ||
-                             (dropBudget == o.dropBudgets.front() && firstBounce == o.firstBounces.front());
+                             (dropBudget == o.dropBudgets.front() && firstBounce == o.firstBounces.front() &&
+                              senderSamples == o.senderSamples.front());
           b.params.bounces = K;
           b.params.compression = c;
           b.params.dropBudget = dropBudget;
@@ -508,6 +513,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             t0 = seconds();
             const uint32_t blockSize = c == bake::Compression::Block8 ? 8 : 16;
             const bool separate = bake::separatesFirstBounce(firstBounce, K, b.formFactors, T[0], blockSize);
+            if (!separate && senderSamples != o.senderSamples.front()) continue;  // the same record again
             if (separate) {
               bake::DenseRGB rest = T[0];  // T stays for the other formats and the error measures
               b.matrix = bake::compressWithoutFirstBounce(rest, b.formFactors, blockSize, o.jobs, dropBudget);
@@ -516,6 +522,17 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             }
             compressSeconds = seconds() - t0;
             b.dense = {};
+            b.params.senderSamples = senderSamples;
+            b.senderFormFactors = {};
+            if (separate && senderSamples) {
+              if (senderFormFactors.rowStart.empty()) {  // once per patch set and ray count
+                t0 = seconds();
+                senderFormFactors = bake::computeSenderSampleFormFactors(render, b.patches, b.params.formFactors, progress);
+                senderSeconds = seconds() - t0;
+                bar.finish();
+              }
+              b.senderFormFactors = senderFormFactors;
+            }
           } else {
             b.dense = T[0];
             b.matrix = {};
@@ -539,6 +556,13 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
             rec["params"]["drop_budget"] = dropBudget;
             rec["params"]["first_bounce"] = bake::firstBounceName(firstBounce);
             rec["first_bounce_separate"] = b.matrix.firstBounceSeparate;
+            if (b.matrix.firstBounceSeparate) {
+              rec["params"]["sender_samples"] = senderSamples;
+              if (senderSamples) {
+                rec["sender_form_factor_entries"] = b.senderFormFactors.nonZeros();
+                rec["bake_s"]["sender samples"] = senderSeconds;
+              }
+            }
             rec["matrix_blocks"] = b.matrix.blockCount();
             rec["matrix_blocks_full"] = uint64_t(b.matrix.blockRows) * b.matrix.blockRows;
             rec["bake_s"]["compression"] = compressSeconds;
@@ -576,7 +600,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
           if (c != bake::Compression::None)
             std::printf(" drop %.4g (%.1f %% of blocks)%s", dropBudget,
                         100.0 * double(b.matrix.blockCount()) / (double(b.matrix.blockRows) * b.matrix.blockRows),
-                        b.matrix.firstBounceSeparate ? " + F" : "");
+                        !b.matrix.firstBounceSeparate ? "" : b.senderFormFactors.rowStart.empty() ? " + F" : " + F samples");
           std::printf(" gi %7.3f ms  frame %7.3f ms", t.giMs, t.frameMs);
           if (rec.contains("ssim"))
             std::printf("  SSIM %.4f  indirect %.4f", rec["ssim"].get<double>(), rec["ssim_indirect"].get<double>());

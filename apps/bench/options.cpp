@@ -61,6 +61,9 @@ and settings.
   --first-bounce   where block16 and block8 keep the first bounce: auto (default), separate
                    (gathered exactly from F's non-zeros beside the blocks of T - F) or
                    in-matrix; the first one feeds the summaries, like --drop-budget's
+  --sender-samples where the first bounce is outside the matrix, gather it over the senders'
+                   injection samples (on, default) or their patches' mean (off); on,off
+                   measures both; the first one feeds the summaries
   --samples        temporal: alias-table samples Q per patch per frame (default 8,16,32,64,128)
   --blend          temporal: history weight w (default 0.9)
   --vertex-gather  rays per render vertex of the vertex gather, 0 = none (default 0): each
@@ -129,6 +132,12 @@ Options parseOptions(const std::vector<std::string>& args) {
         } catch (const Error& e) {
           throw Error("--first-bounce: " + std::string(e.what()));
         }
+      }
+    } else if (a == "--sender-samples") {
+      o.senderSamples.clear();
+      for (const std::string& v : split(value())) {
+        if (v != "on" && v != "off") throw Error("--sender-samples: '" + v + "' is not on or off");
+        o.senderSamples.push_back(v == "on");
       }
     } else if (a == "--samples") {
       o.samples.clear();

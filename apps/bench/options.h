@@ -20,6 +20,8 @@ struct Options {
   std::vector<float> dropBudgets = {float(bake::kDefaultDropBudget)};
   // Where the compressed matrices keep the first bounce (compression.h, FirstBounce).
   std::vector<bake::FirstBounce> firstBounces = {bake::FirstBounce::Auto};
+  // Where the first bounce is outside the matrix: over sender samples (on) or patches (off).
+  std::vector<bool> senderSamples = {true};
   std::vector<uint32_t> samples;  // temporal Q; empty: 8 16 32 64 128 (quick: 8 32)
   std::vector<float> blends = {0.9f};  // temporal w
   std::vector<uint32_t> vertexGather = {0};  // rays per vertex; 0: the patch blend

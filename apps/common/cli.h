@@ -38,6 +38,12 @@ inline bake::FirstBounce firstBounce(const std::string& flag, const std::string&
   }
 }
 
+// on / off (--sender-samples).
+inline bool onOff(const std::string& flag, const std::string& text) {
+  if (text != "on" && text != "off") throw Error(flag + ": '" + text + "' is not on or off");
+  return text == "on";
+}
+
 // The compression's drop budget (compression.h): a fraction 0..kMaxDropBudget.
 inline float dropBudget(const std::string& flag, const std::string& text) {
   float value = -1;

@@ -121,6 +121,7 @@ int run(const walkthrough::Options& o) {
     bp.compression = bake::parseCompression(o.compression);
     bp.dropBudget = o.dropBudget;
     bp.firstBounce = o.firstBounce;
+    bp.senderSamples = o.senderSamples;
     const std::filesystem::path file =
         o.bakeFile.empty() ? std::filesystem::path("bake") / (scenePath.stem().string() + ".bounce-bake") : o.bakeFile;
     const double bakeStart = nowMs();

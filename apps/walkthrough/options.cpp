@@ -47,6 +47,8 @@ usage: walkthrough [options]
   --first-bounce M     auto (default), separate or in-matrix: whether the compressed matrix
                        leaves the first bounce to an exact gather over F's non-zeros (auto:
                        where they weigh at most a quarter of the blocks; see README)
+  --sender-samples S   on (default) or off: where the first bounce is outside the matrix,
+                       gather it over the senders' injection samples or their patches' mean
   --iterative-bounces K  bounces per frame of --gi iterative[-sparse] (default 3)
   --samples Q          samples per patch per frame of --gi temporal, 1..256 (default 32)
   --blend W            history weight of --gi temporal, 0..0.999 (default 0.9): the estimate
@@ -122,6 +124,7 @@ Options parseOptions(const std::vector<std::string>& args) {
         throw Error("--compression " + o.compression + ": use block16, block8 or none");
     } else if (a == "--drop-budget") o.dropBudget = cli::dropBudget(a, value());
     else if (a == "--first-bounce") o.firstBounce = cli::firstBounce(a, value());
+    else if (a == "--sender-samples") o.senderSamples = cli::onOff(a, value());
     else if (a == "--iterative-bounces") o.iterativeBounces = number<int>(a, value(), 1, 16);
     else if (a == "--samples") o.samples = number<uint32_t>(a, value(), 1, 256);
     else if (a == "--blend") o.blend = number<float>(a, value(), 0.0f, 0.999f);

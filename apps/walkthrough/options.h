@@ -42,6 +42,7 @@ struct Options {
   std::string compression = "block16";
   float dropBudget = bake::BakeParams{}.dropBudget;  // share of a patch's light dropped blocks may carry
   bake::FirstBounce firstBounce = bake::FirstBounce::Auto;  // --first-bounce
+  bool senderSamples = true;                                // --sender-samples
   int iterativeBounces = 3;          // --gi iterative: products with F per frame
   uint32_t samples = 32;             // --gi temporal: samples per patch per frame (1..256)
   float blend = 0.9f;                // --gi temporal: history weight w (0..0.999)

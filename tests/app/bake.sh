@@ -47,7 +47,13 @@ grep -q "^other.bounce-bake: stale (made for drop budget 0, 0.00999999978 asked)
   || fail "first-bounce rebake exited $?"
 grep -q "^other.bounce-bake: stale (made for first bounce auto, separate asked), rebaking$" log3c.txt \
   || fail "no first-bounce stale message: $(cat log3c.txt)"
-grep -q "first bounce gathered from F's non-zeros" log3c.txt || fail "no first-bounce line: $(cat log3c.txt)"
+grep -q "first bounce gathered over sender samples" log3c.txt || fail "no first-bounce line: $(cat log3c.txt)"
+grep -q "^sender samples [0-9]* non-zeros over 8 samples per patch" log3c.txt || fail "no sender line: $(cat log3c.txt)"
+"$exe" --patches 200 --rays 64 --drop-budget 0.01 --first-bounce separate --sender-samples off --out other.bounce-bake \
+  > log3d.txt 2>&1 || fail "sender-samples rebake exited $?"
+grep -q "^other.bounce-bake: stale (made for sender samples on, off asked), rebaking$" log3d.txt \
+  || fail "no sender-samples stale message: $(cat log3d.txt)"
+grep -q "first bounce gathered from F's non-zeros" log3d.txt || fail "no patch-level first bounce: $(cat log3d.txt)"
 
 # 4. A damaged byte in the payload: corrupt (checksum), rebaked; then reused again.
 size=$(stat -c %s $file)
@@ -95,6 +101,7 @@ expect_bad "--patch-size -1: expected a size > 0" --patch-size -1
 expect_bad "--drop-budget 0\.5: expected a fraction of a receiver's light in 0\.\.0\.05" --drop-budget 0.5
 expect_bad "--drop-budget nan: expected a fraction" --drop-budget nan
 expect_bad "--first-bounce: first bounce 'both': expected auto, separate or in-matrix" --first-bounce both
+expect_bad "--sender-samples: 'yes' is not on or off" --sender-samples yes
 expect_bad "--patches and --patch-size" --patches 100 --patch-size 0.5
 expect_bad "--out: missing value" --out
 expect_bad "no-such-scene\.gltf: no such scene file" --scene no-such-scene.gltf

@@ -113,14 +113,20 @@ PY
 # The first bounce outside the matrix against inside, side by side: the separate record adds
 # the pass and counts F's entries in its bytes; both stay close to the uncompressed matrix.
 "$bench" --scene cornell-box --patches 200 --rays 128 --bounces inf --compression block16 \
-  --first-bounce separate,in-matrix --methods multibounce --no-reference --frames 1 --size 32x32 \
-  --json "$out/first.json" | tee "$out/first.txt"
+  --first-bounce separate,in-matrix --sender-samples on,off --methods multibounce --no-reference --frames 1 \
+  --size 32x32 --json "$out/first.json" | tee "$out/first.txt"
 python3 - "$out/first.json" <<'PY'
 import json, sys
 recs = json.load(open(sys.argv[1]))["records"]
-by = {r["params"]["first_bounce"]: r for r in recs if r["params"].get("compression") == "block16"}
-assert sorted(by) == ["in-matrix", "separate"], sorted(by)
-sep, inm = by["separate"], by["in-matrix"]
+block = [r for r in recs if r["params"].get("compression") == "block16"]
+key = lambda r: (r["params"]["first_bounce"], r["params"].get("sender_samples"))
+assert sorted(map(key, block), key=str) == sorted([("separate", True), ("separate", False), ("in-matrix", None)], key=str), \
+    [key(r) for r in block]
+by = {key(r): r for r in block}
+sep, inm, senders = by[("separate", False)], by[("in-matrix", None)], by[("separate", True)]
+# The sender samples: more entries than F, the same pass, the same blocks.
+assert senders["sender_form_factor_entries"] > 0 and "gi first bounce" in senders["pass_ms"], senders
+assert senders["matrix_blocks"] == sep["matrix_blocks"] and senders["gi_bytes"] > sep["gi_bytes"]
 assert sep["first_bounce_separate"] and not inm["first_bounce_separate"]
 assert "gi first bounce" in sep["pass_ms"] and "gi first bounce" not in inm["pass_ms"], (sep["pass_ms"], inm["pass_ms"])
 assert sep["matrix_bytes"] > 0 and inm["matrix_bytes"] > 0
@@ -131,6 +137,10 @@ if "$bench" --first-bounce sideways --json "$out/x.json" 2> "$out/err.txt"; then
   echo "--first-bounce sideways was accepted"; exit 1
 fi
 grep -q -- "--first-bounce: first bounce 'sideways'" "$out/err.txt"
+if "$bench" --sender-samples maybe --json "$out/x.json" 2> "$out/err.txt"; then
+  echo "--sender-samples maybe was accepted"; exit 1
+fi
+grep -q -- "--sender-samples: 'maybe' is not on or off" "$out/err.txt"
 if "$bench" --scene cornell-box --methods frobnicate --json "$out/x.json" 2> "$out/err.txt"; then
   echo "an unknown method was accepted"; exit 1
 fi
