@@ -380,9 +380,11 @@ void RadiosityPasses::uploadFormFactors(const vk::Context& ctx, const bake::Spar
 
 GiChoice chooseGi(const bake::Bake& bake) {
   GiChoice c;
-  c.gatherBytes = bake.params.compression == bake::Compression::None
-                      ? bake.dense.bytes()
-                      : bake::storedBytes(bake.matrix, bake.formFactors);
+  // With sender samples the first bounce reads their columns in place of F's.
+  c.gatherBytes = bake.params.compression == bake::Compression::None ? bake.dense.bytes()
+                  : bake.senderFormFactors.rowStart.empty()
+                      ? bake::storedBytes(bake.matrix, bake.formFactors)
+                      : bake::storedBytes(bake.matrix, bake.senderFormFactors);
   const int K = bake.params.bounces;
   if (K == bake::kInfiniteBounces || K < 1) return c;
   c.sparseBytes = uint64_t(K) * bake.formFactors.nonZeros() * 8;

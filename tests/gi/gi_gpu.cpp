@@ -209,6 +209,13 @@ TEST(GiChoice, FewerBytesPerFrameDecide) {
   c = passes::chooseGi(b);
   EXPECT_EQ(c.method, passes::GiMethod::MultiBounce);
   EXPECT_EQ(c.sparseBytes, 0u);
+  // A first bounce outside the matrix reads F's entries, or the sender samples' in their place.
+  b.matrix.firstBounceSeparate = true;
+  EXPECT_EQ(passes::chooseGi(b).gatherBytes, b.matrix.bytes() + 800u);
+  b.senderFormFactors.value.assign(250, 0.2f);
+  b.senderFormFactors.column.assign(250, 0);
+  b.senderFormFactors.rowStart.assign(11, 0);
+  EXPECT_EQ(passes::chooseGi(b).gatherBytes, b.matrix.bytes() + 2000u + 44u);
   // A dense matrix weighs its fp32 RGB entries.
   b.params.compression = bake::Compression::None;
   b.params.bounces = 8;
