@@ -413,6 +413,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
     const scene::Scene render = bake::refineScene(s.source, size, progress);
     bake::PatchOptions patchOptions;
     patchOptions.targetCount = target;
+    patchOptions.samplesPerPatch = o.patchSamples;
     const bake::PatchSet patches = bake::buildPatches(render, size, patchOptions, progress);
     const double patchSeconds = seconds() - t0;
     const uint32_t n = uint32_t(patches.size());
@@ -455,6 +456,7 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
       base["scene"] = s.label;
       base["resolution"] = {s.extent.width, s.extent.height};
       base["frames"] = o.frames;
+      base["patch_samples"] = o.patchSamples;  // light-injection (and sender) samples per patch
       std::vector<glm::vec3> b0;  // the scene's primary radiosity, from the first GPU run
       // The random B0 of the compression error and the form-factor noise (the same for every ray count).
       std::vector<glm::vec3> random(n);

@@ -61,6 +61,8 @@ and settings.
   --first-bounce   where block16 and block8 keep the first bounce: auto (default), separate
                    (gathered exactly from F's non-zeros beside the blocks of T - F) or
                    in-matrix; the first one feeds the summaries, like --drop-budget's
+  --patch-samples  light-injection samples per patch, 1..64 (default 8), which are also the
+                   first bounce's sender samples
   --sender-samples where the first bounce is outside the matrix, gather it over the senders'
                    injection samples (on, default) or their patches' mean (off); on,off
                    measures both; the first one feeds the summaries
@@ -133,6 +135,8 @@ Options parseOptions(const std::vector<std::string>& args) {
           throw Error("--first-bounce: " + std::string(e.what()));
         }
       }
+    } else if (a == "--patch-samples") {
+      o.patchSamples = cli::number<uint32_t>(a, value(), 1, 64);
     } else if (a == "--sender-samples") {
       o.senderSamples.clear();
       for (const std::string& v : split(value())) {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "engine/bake/compression.h"
+#include "engine/bake/patches.h"
 
 namespace bounce::bench {
 
@@ -22,6 +23,8 @@ struct Options {
   std::vector<bake::FirstBounce> firstBounces = {bake::FirstBounce::Auto};
   // Where the first bounce is outside the matrix: over sender samples (on) or patches (off).
   std::vector<bool> senderSamples = {true};
+  // Light-injection samples per patch (PatchOptions::samplesPerPatch): also the sender samples.
+  uint32_t patchSamples = bake::PatchOptions{}.samplesPerPatch;
   std::vector<uint32_t> samples;  // temporal Q; empty: 8 16 32 64 128 (quick: 8 32)
   std::vector<float> blends = {0.9f};  // temporal w
   std::vector<uint32_t> vertexGather = {0};  // rays per vertex; 0: the patch blend

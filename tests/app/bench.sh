@@ -119,6 +119,7 @@ python3 - "$out/first.json" <<'PY'
 import json, sys
 recs = json.load(open(sys.argv[1]))["records"]
 block = [r for r in recs if r["params"].get("compression") == "block16"]
+assert all(r["patch_samples"] == 8 for r in recs), [r.get("patch_samples") for r in recs]
 key = lambda r: (r["params"]["first_bounce"], r["params"].get("sender_samples"))
 assert sorted(map(key, block), key=str) == sorted([("separate", True), ("separate", False), ("in-matrix", None)], key=str), \
     [key(r) for r in block]
@@ -141,6 +142,10 @@ if "$bench" --sender-samples maybe --json "$out/x.json" 2> "$out/err.txt"; then
   echo "--sender-samples maybe was accepted"; exit 1
 fi
 grep -q -- "--sender-samples: 'maybe' is not on or off" "$out/err.txt"
+if "$bench" --patch-samples 65 --json "$out/x.json" 2> "$out/err.txt"; then
+  echo "--patch-samples 65 was accepted"; exit 1
+fi
+grep -q -- "--patch-samples 65: expected a number in 1\.\.64" "$out/err.txt"
 if "$bench" --scene cornell-box --methods frobnicate --json "$out/x.json" 2> "$out/err.txt"; then
   echo "an unknown method was accepted"; exit 1
 fi
