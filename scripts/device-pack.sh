@@ -3,7 +3,8 @@
 # .device/pack.tar.xz, for a machine that has a Vulkan GPU driver but none of bounce's Debian
 # packages: the workplace's device tool carries it (carry: [".device"]) and
 # scripts/device-check.sh runs it there. Shaders are compiled into the program; the Cornell Box
-# is built in (content/), so nothing else is needed. Run after scripts/build.sh.
+# is in content/; Sponza is copied beside the pack when ../shared has it. Run after
+# scripts/build.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${BUILD_DIR:-build}/apps/bench/bench
@@ -17,3 +18,12 @@ ldd "$bin" | awk '/=> \//{print $3}' |
 tar -C "$stage" -cJf .device/pack.tar.xz .
 rm -rf "$stage"
 echo "device-pack: .device/pack.tar.xz, $(du -m .device/pack.tar.xz | cut -f1) MB"
+# Sponza (20 MB) travels too where ../shared has it: the device tool carries only the
+# checkout, so it goes into the ignored .device/ (never into the repository).
+rm -rf .device/sponza
+if [ -f ../shared/content/sponza/Sponza.gltf ]; then
+  cp -r ../shared/content/sponza .device/sponza
+  echo "device-pack: .device/sponza, $(du -sm .device/sponza | cut -f1) MB"
+else
+  echo "device-pack: no ../shared/content/sponza: device-check.sh will run the Cornell Box only"
+fi
