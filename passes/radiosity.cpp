@@ -32,10 +32,6 @@ constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
 
 uint32_t groups(uint32_t n) { return (n + kGroup - 1) / kGroup; }
 
-// The words of one block as the gather reads it (shaders/gi_gather.glsl): a uvec4 header, the
-// codes, a uvec4 of chroma bytes.
-size_t gpuWordsPerBlock(const bake::CompressedMatrix& m) { return 8 + size_t(m.blockSize) * m.blockSize / 4; }
-
 template <class T>
 vk::Buffer storage(const vk::Context& ctx, const std::vector<T>& data, const char* name,
                    VkBufferUsageFlags extraUsage = 0) {
@@ -158,7 +154,8 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
         // Each block on 16 bytes for the gather's uvec4 loads: its 3 header words, a zero, the
         // codes (B * B / 4 words, a multiple of 4 for B a multiple of 8), the chroma words
         // (B / 4) padded to 4.
-        const size_t W = m.wordsPerBlock(), gpuW = gpuWordsPerBlock(m), codes = m.blockSize * m.blockSize / 4;
+        const size_t W = m.wordsPerBlock(), gpuW = bake::gpuWordsPerBlock(m.blockSize),
+                     codes = m.blockSize * m.blockSize / 4;
         std::vector<uint32_t> data(m.blockCount() * gpuW, 0);
         for (size_t b = 0; b < m.blockCount(); ++b) {
           std::copy_n(m.blockData.begin() + b * W, 3, data.begin() + b * gpuW);
@@ -190,7 +187,7 @@ RadiosityPasses::RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake,
       VkDeviceSize maxView =
           std::min<VkDeviceSize>(VkDeviceSize(ctx.properties().limits.maxTexelBufferElements) * 16, 1ull << 31);
       if (options_.maxBindingBytes) maxView = std::min<VkDeviceSize>(maxView, options_.maxBindingBytes);
-      const uint64_t W = gpuWordsPerBlock(m);  // as laid out above
+      const uint64_t W = bake::gpuWordsPerBlock(m.blockSize);  // as laid out above
       uint32_t br = 0;
       while (br < m.blockRows) {
         const VkDeviceSize start = VkDeviceSize(m.blockRowStart[br]) * W * 4 / align * align;
@@ -365,9 +362,11 @@ void RadiosityPasses::uploadFormFactors(const vk::Context& ctx, const bake::Spar
   if (F.rows != n_ || F.rowStart.size() != size_t(n_) + 1 || F.column.size() != F.value.size() ||
       F.rowStart.back() != F.value.size() || F.value.size() > std::numeric_limits<uint32_t>::max())
     throw Error("radiosity: the bake's form factors have inconsistent sparse rows");
+  if (F.cols > uint64_t(n_) * std::max(1u, samplesPerPatch_))
+    throw Error("radiosity: form factors of " + std::to_string(F.cols) + " columns for " + std::to_string(n_) + " patches");
   std::vector<uint32_t> entries(std::max<size_t>(2 * F.value.size(), 2), 0);
   for (size_t k = 0; k < F.value.size(); ++k) {
-    if (F.column[k] >= F.cols || F.cols > uint64_t(n_) * std::max(1u, samplesPerPatch_))
+    if (F.column[k] >= F.cols)
       throw Error("radiosity: a form factor in column " + std::to_string(F.column[k]) + " of " + std::to_string(F.cols));
     entries[2 * k] = F.column[k];
     std::memcpy(&entries[2 * k + 1], &F.value[k], 4);
@@ -381,10 +380,9 @@ void RadiosityPasses::uploadFormFactors(const vk::Context& ctx, const bake::Spar
 GiChoice chooseGi(const bake::Bake& bake) {
   GiChoice c;
   // With sender samples the first bounce reads their columns in place of F's.
+  const bake::SparseMatrix& first = bake.senderFormFactors.rowStart.empty() ? bake.formFactors : bake.senderFormFactors;
   c.gatherBytes = bake.params.compression == bake::Compression::None ? bake.dense.bytes()
-                  : bake.senderFormFactors.rowStart.empty()
-                      ? bake::storedBytes(bake.matrix, bake.formFactors)
-                      : bake::storedBytes(bake.matrix, bake.senderFormFactors);
+                                                                     : bake::storedBytes(bake.matrix, first);
   const int K = bake.params.bounces;
   if (K == bake::kInfiniteBounces || K < 1) return c;
   c.sparseBytes = uint64_t(K) * bake.formFactors.nonZeros() * 8;

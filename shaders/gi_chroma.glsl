@@ -1,8 +1,8 @@
 // The chroma bytes of the block-compressed matrix (engine/bake/compression.h): one per block
-// row, low nibble r and high nibble b, each a signed 4-bit n whose multiplier is
-// compression.h's kChroma[n & 15].
-// The multiplier of signed nibble n: 1 + n / 16, exact in float (compression.h's kChroma; a
-// dynamically indexed constant array per block row cost the lavapipe gather 40 %).
+// row, low nibble r and high nibble b, each a signed 4-bit n.
+// The multiplier of signed nibble n: 1 + n / 16, exact in float, as compression.h's
+// chromaMultiplier (a dynamically indexed constant array per block row cost the lavapipe
+// gather 40 %).
 float chromaMultiplier(uint nibble) {
   int n = int(nibble) - (nibble >= 8u ? 16 : 0);
   return float(n) * 0.0625 + 1.0;

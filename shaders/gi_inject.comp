@@ -40,12 +40,12 @@ void main() {
   if (local < perGroup * s && point < push.counts.x * s) {
     GiSample p = samples[point];
     e = directIrradiance(p.position.xyz, p.normal.xyz);
+    if ((push.counts.w & 2u) != 0u) {
+      uint owner = point / s;
+      b0s[point] = vec4(patches[owner].albedo.rgb * e + patches[owner].emission.rgb, 0.0);
+    }
   }
   pointIrradiance[local] = e;
-  if ((push.counts.w & 2u) != 0u && local < perGroup * s && point < push.counts.x * s) {
-    uint owner = point / s;
-    b0s[point] = vec4(patches[owner].albedo.rgb * e + patches[owner].emission.rgb, 0.0);
-  }
   barrier();
   uint i = first + local;
   if (local >= perGroup || i >= push.counts.x) return;

@@ -145,7 +145,7 @@ class BlockEncoder {
 
  private:
   // Each block row's chroma (its entries' summed colour, r and b against g, over the whole
-  // block's, which the map carries: the nearest multiplier of kChroma) into tint_; whether any
+  // block's, which the map carries: the nearest chromaMultiplier) into tint_; whether any
   // row's is not neutral.
   bool chooseChroma(const float* v) {
     const uint32_t bb = b_ * b_;
@@ -181,8 +181,8 @@ class BlockEncoder {
     for (uint32_t i = 0; i < b_; ++i) {
       if (chroma_[i] == 0) continue;
       for (uint32_t j = 0; j < b_; ++j) {
-        vd_[i * b_ + j] /= kChroma[chroma_[i] & 15];
-        vd_[2 * bb + i * b_ + j] /= kChroma[chroma_[i] >> 4];
+        vd_[i * b_ + j] /= chromaMultiplier(chroma_[i]);
+        vd_[2 * bb + i * b_ + j] /= chromaMultiplier(chroma_[i] >> 4);
       }
     }
     v = vd_.data();
@@ -212,7 +212,7 @@ class BlockEncoder {
       const double w = weight[e / b_] / (mean + kEntryFloor * double(largest) + 1e-300);
       const double t = q_[e] / 255.0, u = t * t;
       const uint8_t k = chroma_[e / b_];
-      const double m[3] = {kChroma[k & 15], 1.0, kChroma[k >> 4]};
+      const double m[3] = {chromaMultiplier(k), 1.0, chromaMultiplier(k >> 4)};
       for (int c = 0; c < 3; ++c) {
         const double d = double(g_) * (scale[c] * u + offset[c] * t) * m[c] - original[c * bb + e];
         error += w * d * d;
@@ -230,18 +230,14 @@ class BlockEncoder {
     return true;
   }
 
-  // The signed index n (-8..7) whose multiplier kChroma[n & 15] is nearest to ratio in log.
+  // The signed index n (-8..7) whose chromaMultiplier is nearest to ratio in log.
   static int nearestChroma(double ratio) {
     int best = 0;
     double bestError = 1e300;
     for (int n = -8; n <= 7; ++n)
-      if (const double e = std::abs(std::log(ratio / kChroma[n & 15])); e < bestError) bestError = e, best = n;
+      if (const double e = std::abs(std::log(ratio / chromaMultiplier(uint32_t(n)))); e < bestError)
+        bestError = e, best = n;
     return best;
-  }
-
-  static double decoded(uint8_t q) {
-    const double t = q / 255.0;
-    return t * t;
   }
 
   static float toHalfRange(double x) {
@@ -444,7 +440,7 @@ void chooseDroppedBlocks(const std::vector<double>& segment, const std::vector<g
 
 glm::vec3 blockRowChroma(const uint32_t* words, uint32_t blockSize, uint32_t row) {
   const uint32_t byte = (words[3 + blockSize * blockSize / 4 + row / 4] >> (8 * (row % 4))) & 0xffu;
-  return {kChroma[byte & 15u], 1.0f, kChroma[byte >> 4]};
+  return {chromaMultiplier(byte), 1.0f, chromaMultiplier(byte >> 4)};
 }
 
 void checkDropBudget(double budget, const char* what) {
@@ -721,7 +717,7 @@ bool separatesFirstBounce(FirstBounce mode, int bounces, const SparseMatrix& F, 
     }
   uint64_t blocks = 0;
   for (char f : nonzero) blocks += uint64_t(f);
-  const double blockBytes = double(blocks) * 4.0 * (8 + blockSize * blockSize / 4);  // as on the GPU
+  const double blockBytes = double(blocks) * 4.0 * gpuWordsPerBlock(blockSize);
   return double(F.nonZeros()) * 8.0 <= kFirstBounceShare * blockBytes;
 }
 

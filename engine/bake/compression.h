@@ -11,10 +11,11 @@
 //   words 3..: B*B uint8 codes q, row-major (row i of the block starts at word 3 + i*B/4),
 //              4 per word, least significant byte first
 //   then B/4 words: one chroma byte per block row i (4 per word, least significant first):
-//              low nibble r, high nibble b, each a signed 4-bit index into kChroma
+//              low nibble r, high nibble b, each a signed 4-bit n (chromaMultiplier)
 // Entry value, channel c, with t = q / 255:
 //   rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * t^2 + offset_c * t) * chroma_c(i)
-// with chroma(i) = (kChroma[r], 1, kChroma[b]) of the block's row i (a zero byte: 1, 1, 1), and
+// with chroma(i) = (chromaMultiplier(r), 1, chromaMultiplier(b)) of the block's row i (a zero
+// byte: 1, 1, 1), and
 // one colour factor per receiver row i and per sender column j (3 floats each, stored
 // as rowColour / columnColour, 4 per patch with the 4th unused): the part of the matrix's colour
 // that follows its receiver or its sender (e.g. a receiver next to the red wall sees red
@@ -46,13 +47,17 @@ namespace bounce::bake {
 
 enum class Compression { None, Block8, Block16 };
 
-// Chroma multipliers of a block row (see the format above): index n in -8..7 (a signed nibble)
-// gives 1 + n / 16 (0.5 .. 1.4375), exact in float, so the shaders compute it
-// (shaders/gi_chroma.glsl) and get the same floats. kChroma[n & 15]. Steps of 2^(1/14),
-// tried first, gave the same errors (the scene's light, Cornell 1.1k / 4.2k, Sponza 5k: 0.64 /
-// 0.40 / 0.80 %; these steps 0.64 / 0.40 / 0.82 %) but cost the lavapipe gather an exp2 per row.
-constexpr float kChroma[16] = {1.0f, 1.0625f, 1.125f, 1.1875f, 1.25f, 1.3125f, 1.375f, 1.4375f,
-                               0.5f, 0.5625f, 0.625f, 0.6875f, 0.75f, 0.8125f, 0.875f, 0.9375f};
+// Chroma multiplier of a block row (see the format above): the nibble as a signed n in -8..7
+// gives 1 + n / 16 (0.5 .. 1.4375), exact in float, so the shaders compute the same floats
+// (shaders/gi_chroma.glsl). Steps of 2^(1/14), tried first, gave the same errors (the scene's
+// light, Cornell 1.1k / 4.2k, Sponza 5k: 0.64 / 0.40 / 0.80 %; these steps 0.64 / 0.40 / 0.82 %)
+// but cost the lavapipe gather an exp2 per row.
+constexpr float chromaMultiplier(uint32_t nibble) {
+  return 1.0f + float(int(nibble & 15u) - ((nibble & 15u) >= 8u ? 16 : 0)) / 16.0f;
+}
+// The words of one block in the GPU layout the gather reads (shaders/gi_gather.glsl): per block a
+// uvec4 header (3 words and a zero), the codes, a uvec4 of chroma bytes (zero padded).
+constexpr uint32_t gpuWordsPerBlock(uint32_t blockSize) { return 8 + blockSize * blockSize / 4; }
 // The chroma (r, 1, b) of row `row` (0..B-1) of a block's words.
 glm::vec3 blockRowChroma(const uint32_t* words, uint32_t blockSize, uint32_t row);
 std::string compressionName(Compression c);          // "none", "block8", "block16"

@@ -229,6 +229,25 @@ TEST(GiChoice, FewerBytesPerFrameDecide) {
 // the GPU equals the CPU decode plus F B0 within 1e-4, the blocks alone miss the light that
 // comes straight from the senders, and the whole stays within the stated bound of the exact
 // solution. With the temporal method the first bounce is added to its estimate the same way.
+// The temporal method over a bake whose matrix leaves the first bounce out: three frames, each
+// H = the CPU estimator's blocks part + firstBounce(the frame's GI passes) within 1e-4.
+template <class FirstBounce>
+void expectTemporalPlusFirstBounce(vk::Context& ctx, const Baked& b, const FirstBounce& firstBounce) {
+  passes::RendererSettings temporal;
+  temporal.gi.method = passes::GiMethod::Temporal;
+  temporal.gi.temporal.samples = 16;
+  passes::Renderer rt(ctx, b.render, temporal, &b.bake);
+  bake::TemporalEstimator cpu(b.bake.matrix, b.bake.aliasTables, temporal.gi.temporal);
+  for (int f = 0; f < 3; ++f) {
+    rt.renderOffscreen(cornellFrame(b.render), {32, 32}, false);
+    EXPECT_TRUE(hasPass(rt.plan(), "gi first bounce")) << f;
+    const std::vector<glm::vec3>& estimate = cpu.step(rt.radiosity()->readPrimary());
+    std::vector<glm::dvec3> expected = firstBounce(*rt.radiosity());
+    for (size_t i = 0; i < expected.size(); ++i) expected[i] += glm::dvec3(estimate[i]);
+    EXPECT_LT(worstRelative(rt.radiosity()->readIrradiance(), expected), 1e-4) << "temporal frame " << f;
+  }
+}
+
 TEST_F(GiGpu, FirstBounceOutsideTheMatrix) {
   const scene::Scene source = scene::loadScene(scene::builtinCornellBoxPath());
   bake::BakeParams params = smallParams(bake::Compression::Block16);
@@ -262,20 +281,9 @@ TEST_F(GiGpu, FirstBounceOutsideTheMatrix) {
   std::printf("first bounce outside the matrix: mean relative error %.4f %% against the exact solution\n",
               100 * meanErr);
 
-  passes::RendererSettings temporal;
-  temporal.gi.method = passes::GiMethod::Temporal;
-  temporal.gi.temporal.samples = 16;
-  passes::Renderer rt(ctx(), b.render, temporal, &b.bake);
-  bake::TemporalEstimator cpu(b.bake.matrix, b.bake.aliasTables, temporal.gi.temporal);
-  for (int f = 0; f < 3; ++f) {
-    rt.renderOffscreen(cornellFrame(b.render), {32, 32}, false);
-    EXPECT_TRUE(hasPass(rt.plan(), "gi first bounce")) << f;
-    const std::vector<glm::vec3> tb0 = rt.radiosity()->readPrimary(), th = rt.radiosity()->readIrradiance();
-    const std::vector<glm::vec3>& estimate = cpu.step(tb0);
-    std::vector<glm::dvec3> expected = bake::multiply(b.bake.formFactors, tb0);
-    for (size_t i = 0; i < expected.size(); ++i) expected[i] += glm::dvec3(estimate[i]);
-    EXPECT_LT(worstRelative(th, expected), 1e-4) << "temporal frame " << f;
-  }
+  expectTemporalPlusFirstBounce(ctx(), b, [&](const passes::RadiosityPasses& gi) {
+    return bake::multiply(b.bake.formFactors, gi.readPrimary());
+  });
 }
 
 // The first bounce over sender samples: F's rows split over (patch, sample) columns by the same
@@ -328,20 +336,9 @@ TEST_F(GiGpu, FirstBounceOverSenderSamples) {
   std::printf("sender samples: %.2fx F's non-zeros; H %.3f %% from the patches' B0, %.3f %% from the exact solution\n",
               double(Fs.nonZeros()) / double(F.nonZeros()), 100 * fromPatches, 100 * meanErr);
 
-  passes::RendererSettings temporal;
-  temporal.gi.method = passes::GiMethod::Temporal;
-  temporal.gi.temporal.samples = 16;
-  passes::Renderer rt(ctx(), b.render, temporal, &b.bake);
-  bake::TemporalEstimator cpu(b.bake.matrix, b.bake.aliasTables, temporal.gi.temporal);
-  for (int f = 0; f < 3; ++f) {
-    rt.renderOffscreen(cornellFrame(b.render), {32, 32}, false);
-    const std::vector<glm::vec3> tb0 = rt.radiosity()->readPrimary(), tb0s = rt.radiosity()->readPrimarySamples(),
-                                 th = rt.radiosity()->readIrradiance();
-    const std::vector<glm::vec3>& estimate = cpu.step(tb0);
-    std::vector<glm::dvec3> want = bake::multiply(Fs, tb0s);
-    for (size_t i = 0; i < want.size(); ++i) want[i] += glm::dvec3(estimate[i]);
-    EXPECT_LT(worstRelative(th, want), 1e-4) << "temporal frame " << f;
-  }
+  expectTemporalPlusFirstBounce(ctx(), b, [&](const passes::RadiosityPasses& gi) {
+    return bake::multiply(Fs, gi.readPrimarySamples());
+  });
 }
 
 // The stated bound of the compressed matrix (README) for the Cornell Box, whose saturated
