@@ -106,16 +106,4 @@ class Renderer {
   std::vector<fg::PassTiming> timings_;
 };
 
-// The camera a scene starts with: its first glTF camera, else a view along the longest
-// horizontal axis of its bounds from inside them.
-camera::CameraPose initialCamera(const scene::Scene& scene);
-// The scene's lights, or - for a scene without any light or emitter - one directional
-// "sun" from above at 60 degrees, so that it renders at all (said on stderr).
-std::vector<scene::Light> initialLights(const scene::Scene& scene);
-// `base` with a camera path's light keyframes at time t applied (position, direction,
-// intensity multiplier; lights without keyframes unchanged); `base` when path is null.
-std::vector<scene::Light> lightsAt(const std::vector<scene::Light>& base, const camera::CameraPath* path, double t);
-// The near plane for a scene: a ten-thousandth of its bounds diagonal (ample with reverse-Z).
-float nearPlane(const scene::Scene& scene);
-
 }  // namespace bounce::passes

@@ -1,6 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Shaders that only tests use (the frame graph's own tests), kept out of the product's shaders/.
+file(GLOB BOUNCE_TEST_SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.comp)
+bounce_add_shaders(bounce_test_shaders ${BOUNCE_TEST_SHADER_SOURCES})
+
 # Suites (CTest labels), one folder each; every .cpp file is one test executable:
 #   unit    - no GPU (tests/unit)
 #   vulkan  - lavapipe with the validation layer; any validation message fails (tests/vulkan)
@@ -22,7 +26,7 @@ foreach(suite unit vulkan scene gi)
   foreach(src ${suite_sources})
     get_filename_component(name ${src} NAME_WE)
     add_executable(test_${name} ${src})
-    target_link_libraries(test_${name} PRIVATE bounce_test_support bounce_shaders GTest::gtest_main)
+    target_link_libraries(test_${name} PRIVATE bounce_test_support bounce_shaders bounce_test_shaders GTest::gtest_main)
     gtest_discover_tests(test_${name}
       PROPERTIES LABELS ${suite} ENVIRONMENT "MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/mesa-cache"
       DISCOVERY_TIMEOUT 60)

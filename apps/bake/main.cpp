@@ -10,7 +10,7 @@
 
 #include "apps/bake/options.h"
 #include "apps/common/progress_bar.h"
-#include "engine/bake/bake.h"
+#include "engine/bake/bake_scene.h"
 #include "engine/bake/bake_file.h"
 #include "engine/error.h"
 #include "engine/scene/scene.h"

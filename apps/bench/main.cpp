@@ -25,6 +25,7 @@
 #include "apps/bench/reference_cache.h"
 #include "apps/bench/report.h"
 #include "apps/common/progress_bar.h"
+#include "engine/camera/scene_view.h"
 #include "engine/bake/bake.h"
 #include "engine/bake/reference.h"
 #include "engine/error.h"
@@ -367,8 +368,8 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
   const bool cornell = name == "cornell-box", sponza = name == "sponza";
   SceneRun s{o, cornell ? "cornell-box" : sponza ? "sponza" : path.string(), scene::loadScene(path)};
   s.extent = {o.width ? o.width : (cornell ? 512u : 1280u), o.height ? o.height : (cornell ? 512u : 720u)};
-  s.frame.camera = passes::initialCamera(s.source);
-  s.frame.lights = passes::initialLights(s.source);
+  s.frame.camera = camera::initialCamera(s.source);
+  s.frame.lights = camera::initialLights(s.source);
   s.accuracy = o.accuracy;
   if (!o.reportDir.empty()) s.imageDir = std::filesystem::path(o.reportDir) / slug(s.label);
 

@@ -13,13 +13,13 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/reference/options.h"
+#include "engine/camera/scene_view.h"
 #include "engine/camera/camera_path_file.h"
 #include "engine/colour/display_transform.h"
 #include "engine/error.h"
 #include "engine/image/image_io.h"
 #include "engine/pathtrace/path_tracer.h"
 #include "engine/scene/scene.h"
-#include "passes/renderer.h"
 
 using namespace bounce;
 
@@ -96,13 +96,13 @@ int run(const reference::Options& o) {
   settings.jobs = o.jobs;
   settings.jitter = o.jitter;
 
-  camera::CameraPose pose = passes::initialCamera(scene);
-  std::vector<scene::Light> lights = passes::initialLights(scene);
+  camera::CameraPose pose = camera::initialCamera(scene);
+  std::vector<scene::Light> lights = camera::initialLights(scene);
   uint64_t frame = 0;
   if (path) {
     frame = o.frame.value_or(o.frames - 1);
     pose = path->evaluateAtFrame(frame, o.frames);
-    lights = passes::lightsAt(lights, path.get(), path->timeAtFrame(frame, o.frames));
+    lights = camera::lightsAt(lights, path.get(), path->timeAtFrame(frame, o.frames));
   }
 
   const double buildStart = nowMs();

@@ -12,7 +12,8 @@
 
 #include "apps/common/progress_bar.h"
 #include "apps/walkthrough/options.h"
-#include "engine/bake/bake.h"
+#include "engine/camera/scene_view.h"
+#include "engine/bake/bake_scene.h"
 #include "engine/camera/camera_path_file.h"
 #include "engine/camera/fly_camera.h"
 #include "engine/error.h"
@@ -161,10 +162,10 @@ int run(const walkthrough::Options& o) {
                 gi->settleFrames());
 
   passes::FrameParams params;
-  params.camera = passes::initialCamera(scene);
+  params.camera = camera::initialCamera(scene);
   params.indirect = o.indirect;
   params.exposureEV = o.exposure;
-  const std::vector<scene::Light> baseLights = passes::initialLights(scene);
+  const std::vector<scene::Light> baseLights = camera::initialLights(scene);
   profile::Profiler profiler;
 
   passes::FrameImages images;
@@ -174,7 +175,7 @@ int run(const walkthrough::Options& o) {
     for (; frame < frames && !g_interrupted; ++frame) {
       const double t = path ? path->timeAtFrame(frame, frames) : 0.0;
       if (path) params.camera = path->evaluateAtFrame(frame, frames);
-      params.lights = passes::lightsAt(baseLights, path.get(), t);
+      params.lights = camera::lightsAt(baseLights, path.get(), t);
       const double cpuStart = nowMs();
       images = renderer.renderOffscreen(params, {width, height}, /*readHdr=*/frame + 1 == frames);
       recordProfile(profiler, frame, cpuStart, renderer.timings());
@@ -221,7 +222,7 @@ int run(const walkthrough::Options& o) {
       if (path) {
         const uint64_t count = o.frames.value_or(600);
         params.camera = path->evaluateAtFrame(frame % count, count);
-        params.lights = passes::lightsAt(baseLights, path.get(), path->timeAtFrame(frame % count, count));
+        params.lights = camera::lightsAt(baseLights, path.get(), path->timeAtFrame(frame % count, count));
       } else {
         GLFWwindow* w = window->handle();
         camera::FlyInput in;

@@ -9,7 +9,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include "engine/bake/reference.h"
+#include "engine/bake/products.h"
 #include "engine/error.h"
 
 namespace bounce::bake {

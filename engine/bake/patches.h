@@ -1,17 +1,12 @@
 #pragma once
 // Patches: the scene cut into pieces of about one target size, the unknowns of radiosity.
-//
-// 1. refineScene(): the render mesh. Triangles longer than the patch size are refined
-//    (OpenSubdiv Far, bilinear scheme, uniform level per triangle so that every edge ends up
-//    at most about the patch size); smaller triangles are kept. Materials, primitive ranges,
-//    uv and normals are carried over (interpolated). Forward shading draws this mesh.
-// 2. buildPatches(): groups the render mesh's triangles into patches - triangles of one
-//    connected surface (shared vertex positions), similar normal, in one cell of a grid of
-//    the patch size - and merges slivers into a neighbour. Each patch has area, centre,
-//    normal, mean albedo (base colour times texture averaged over its area), emission, its
-//    triangles, stratified sample points (for light injection) and, for every render vertex,
-//    up to 4 patches with weights (smooth interpolation that never crosses between surfaces
-//    that do not share vertices or face different ways).
+// buildPatches() groups the render mesh's triangles (refine.h: refineScene) into patches -
+// triangles of one connected surface (shared vertex positions), similar normal, in one cell
+// of a grid of the patch size - and merges slivers into a neighbour. Each patch has area,
+// centre, normal, mean albedo (base colour times texture averaged over its area), emission,
+// its triangles, stratified sample points (for light injection) and, for every render
+// vertex, up to 4 patches with weights (smooth interpolation that never crosses between
+// surfaces that do not share vertices or face different ways).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -19,6 +14,7 @@
 #include <glm/glm.hpp>
 
 #include "engine/bake/progress.h"
+#include "engine/bake/refine.h"
 #include "engine/scene/scene.h"
 
 namespace bounce::bake {
@@ -64,26 +60,6 @@ struct PatchSet {
 
   size_t size() const { return patches.size(); }
 };
-
-// The patch size for a target count: sqrt(total area / count) (area of non-degenerate
-// triangles). Throws bounce::Error for a scene without area or an absurd count (0 or > 1e6).
-// Measured: Cornell Box 1024 -> 1074 patches, 4096 -> 4204; Sponza 6000 -> about 7000 (many
-// small separate parts).
-float patchSizeForCount(const scene::Scene& scene, uint32_t targetCount);
-
-// The render mesh for a patch size (see above). Per primitive, vertices with bit-identical
-// position, normal and uv are welded (so shared edges are shared in OpenSubdiv's topology and
-// in the output); a triangle with longest edge L > patchSize is refined to level
-// ceil(log2(L / patchSize)) (at most 10, i.e. 786,432 quads - a triangle that needs more keeps
-// longer edges), each quad split along its shorter diagonal, one level more where a diagonal
-// still exceeds the patch size; position, normal (renormalised) and uv are interpolated.
-// Area-light primitives are copied unrefined (the renderer relies on their two triangles).
-// Primitive order, names, materials and flags are kept (ranges renumbered); triangles outside
-// every primitive are copied to the end; materials, textures, lights, cameras, bounds, source
-// and warnings are copied. Deterministic. Throws bounce::Error for invalid input (indices,
-// ranges, materials, non-finite vertices), a patch size that is not finite and > 0, or a
-// refined mesh over 2^31 indices (checked before refining).
-scene::Scene refineScene(const scene::Scene& scene, float patchSize, const Progress& progress = {});
 
 // Patches of a render mesh made by refineScene(renderScene-source, patchSize):
 //  - Surfaces: triangles connected through vertices at bit-identical positions (so uv seams,
@@ -135,11 +111,5 @@ uint32_t patchFacing(const glm::vec3& normal);
 uint64_t patchOrderKey(const Patch& patch, const scene::Bounds& bounds);
 scene::Bounds meshBounds(const scene::Scene& scene);  // of all vertices
 
-namespace detail {
-// Shared by refineScene() and buildPatches(): throws bounce::Error naming `stage` and the scene
-// when indices, primitive ranges, material indices or vertex attributes are invalid.
-void validateMesh(const scene::Scene& scene, const char* stage);
-std::string sceneLabel(const scene::Scene& scene);  // the source file, or "scene built in code"
-}  // namespace detail
 
 }  // namespace bounce::bake

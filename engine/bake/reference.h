@@ -8,8 +8,7 @@
 
 #include <glm/glm.hpp>
 
-#include "engine/bake/sparse.h"
-#include "engine/bake/transport.h"
+#include "engine/bake/products.h"
 
 namespace bounce::bake {
 
@@ -29,11 +28,5 @@ std::vector<glm::dvec3> referenceIndirect(const SparseMatrix& F, const std::vect
 // double precision (form_factors.h, computeVertexGather). Throws bounce::Error if sizes disagree.
 std::vector<glm::dvec3> referenceVertexGather(const SparseMatrix& G, const std::vector<glm::vec3>& albedo,
                                               const std::vector<glm::vec3>& B0, const std::vector<glm::vec3>& H);
-
-// y = M x in double precision, for a dense matrix.
-std::vector<glm::dvec3> multiply(const DenseRGB& m, const std::vector<glm::vec3>& x);
-// y = F x in double precision, for the (colourless) form factors and an RGB x. Throws
-// bounce::Error if the sizes disagree.
-std::vector<glm::dvec3> multiply(const SparseMatrix& F, const std::vector<glm::vec3>& x);
 
 }  // namespace bounce::bake

@@ -128,7 +128,7 @@ class PathTracer {
   PathTracer(const PathTracer&) = delete;
   PathTracer& operator=(const PathTracer&) = delete;
 
-  // Renders `camera` under `lights` (usually passes::initialLights(scene), possibly moved).
+  // Renders `camera` under `lights` (usually camera::initialLights(scene), possibly moved).
   // Throws bounce::Error for an empty image, more than kMaxImageDimension pixels a side, spp 0
   // or a light with a non-finite or zero direction. `cancel` is checked between passes and
   // within them (per tile); a cancelled render returns the completed passes only (samples may
@@ -160,7 +160,7 @@ class PathTracer {
                               uint32_t samples, const PathTraceSettings& settings, const ProgressFn& progress = {},
                               const std::atomic<bool>* cancel = nullptr) const;
 
-  // The near plane camera rays start at (the engine's passes::nearPlane rule).
+  // The near plane camera rays start at (the engine's camera::nearPlane rule).
   float nearPlane() const { return nearPlane_; }
   // Ray offset from surfaces (1e-5 of the bounds diagonal).
   float rayOffset() const { return offset_; }

@@ -12,6 +12,7 @@
 #include <random>
 
 #include "engine/bake/bake_file.h"
+#include "engine/bake/bake_scene.h"
 #include "engine/error.h"
 #include "engine/scene/scene.h"
 

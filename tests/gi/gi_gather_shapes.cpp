@@ -9,7 +9,8 @@
 #include <chrono>
 #include <cmath>
 
-#include "engine/bake/bake.h"
+#include "engine/camera/scene_view.h"
+#include "engine/bake/bake_scene.h"
 #include "passes/renderer.h"
 #include "tests/support/vulkan_test.h"
 
@@ -49,8 +50,8 @@ class GiGatherShapes : public test::VulkanTest {
     patches_ = uint32_t(b.patches.size());
     passes::Renderer r(ctx(), render, {}, &b);
     passes::FrameParams f;
-    f.camera = passes::initialCamera(render);
-    f.lights = passes::initialLights(render);
+    f.camera = camera::initialCamera(render);
+    f.lights = camera::initialLights(render);
     r.renderOffscreen(f, {16, 16}, false);
     const std::vector<glm::vec3> b0 = r.radiosity()->readPrimary(), h = r.radiosity()->readIrradiance();
     double sum = 0;

@@ -9,7 +9,8 @@
 #include <cmath>
 #include <map>
 
-#include "engine/bake/bake.h"
+#include "engine/camera/scene_view.h"
+#include "engine/bake/bake_scene.h"
 #include "engine/bake/reference.h"
 #include "engine/error.h"
 #include "engine/pathtrace/path_tracer.h"
@@ -78,8 +79,8 @@ double meanRelative(const std::vector<glm::vec3>& a, const std::vector<glm::dvec
 
 passes::FrameParams cornellFrame(const scene::Scene& s) {
   passes::FrameParams p;
-  p.camera = passes::initialCamera(s);
-  p.lights = passes::initialLights(s);
+  p.camera = camera::initialCamera(s);
+  p.lights = camera::initialLights(s);
   return p;
 }
 
@@ -542,7 +543,7 @@ TEST_F(GiGpu, ImageShowsColourBleedingThatTogglesOff) {
   const std::vector<glm::vec3> h = r.radiosity()->readIrradiance();
   p.indirect = false;
   const image::ImageRGBA32F off = r.renderOffscreen(p, {W, H}, true).hdr;
-  const glm::mat4 viewProj = p.camera.projection(1.0f, passes::nearPlane(b.render), 0.0f) * p.camera.view();
+  const glm::mat4 viewProj = p.camera.projection(1.0f, camera::nearPlane(b.render), 0.0f) * p.camera.view();
   auto added = [&](glm::vec3 world) {
     const glm::vec4 c = viewProj * glm::vec4(world, 1.0f);
     const int x = int((c.x / c.w * 0.5f + 0.5f) * W), y = int((c.y / c.w * 0.5f + 0.5f) * H);

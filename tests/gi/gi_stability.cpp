@@ -6,7 +6,8 @@
 
 #include <cmath>
 
-#include "engine/bake/bake.h"
+#include "engine/camera/scene_view.h"
+#include "engine/bake/bake_scene.h"
 #include "passes/renderer.h"
 #include "tests/support/vulkan_test.h"
 
@@ -66,8 +67,8 @@ Result runGi(vk::Context& ctx, const scene::Scene& source, int bounces, bake::Co
   r.bake = bake::bakeScene(source, params, &render);
   passes::Renderer renderer(ctx, render, {}, &r.bake);
   passes::FrameParams frame;
-  frame.camera = passes::initialCamera(render);
-  frame.lights = passes::initialLights(render);
+  frame.camera = camera::initialCamera(render);
+  frame.lights = camera::initialLights(render);
   EXPECT_TRUE(frame.lights.empty());  // lit by its emission alone
   renderer.renderOffscreen(frame, {32, 32}, false);
   r.b0 = renderer.radiosity()->readPrimary();
@@ -124,7 +125,7 @@ TEST_F(GiStability, FurnaceVertexGatherIsTheUniformRadiosity) {
     for (uint32_t v = 0; v < b.vertexGather.rows; ++v) ASSERT_NEAR(b.vertexGather.rowSum(v), 1.0, 1e-6) << v;
     passes::Renderer renderer(ctx(), render, {}, &b);
     passes::FrameParams frame;
-    frame.camera = passes::initialCamera(render);
+    frame.camera = camera::initialCamera(render);
     renderer.renderOffscreen(frame, {32, 32}, false);
     bool vertexGather = false, spread = false;
     for (const std::string& n : renderer.plan().passNames()) {
@@ -198,8 +199,8 @@ TEST_F(GiStability, ScaledCornellBoxRendersTheSameImage) {
     const bake::Bake b = bake::bakeScene(source, params, &renderScene);
     passes::Renderer r(ctx(), renderScene, {}, &b);
     passes::FrameParams p;
-    p.camera = passes::initialCamera(renderScene);
-    p.lights = passes::initialLights(renderScene);
+    p.camera = camera::initialCamera(renderScene);
+    p.lights = camera::initialLights(renderScene);
     return r.renderOffscreen(p, {96, 96}, false).display;
   };
   const image::ImageRGBA8 ref = render(mm);

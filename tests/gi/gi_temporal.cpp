@@ -11,7 +11,8 @@
 #include <map>
 #include <random>
 
-#include "engine/bake/bake.h"
+#include "engine/camera/scene_view.h"
+#include "engine/bake/bake_scene.h"
 #include "engine/bake/bake_file.h"
 #include "engine/bake/temporal.h"
 #include "engine/error.h"
@@ -322,8 +323,8 @@ const Baked& cornell() {
 
 passes::FrameParams cornellFrame(const scene::Scene& s) {
   passes::FrameParams p;
-  p.camera = passes::initialCamera(s);
-  p.lights = passes::initialLights(s);
+  p.camera = camera::initialCamera(s);
+  p.lights = camera::initialLights(s);
   return p;
 }
 

@@ -23,6 +23,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "engine/camera/scene_view.h"
 #include "engine/camera/camera_pose.h"
 #include "engine/colour/display_transform.h"
 #include "engine/image/image.h"
@@ -162,8 +163,8 @@ TEST_F(Consistency, CornellBoxDirectLightMatchesTheReference) {
   constexpr uint32_t kSize = 512;
   passes::Renderer renderer(ctx(), scene);
   passes::FrameParams params;
-  params.camera = passes::initialCamera(scene);
-  params.lights = passes::initialLights(scene);
+  params.camera = camera::initialCamera(scene);
+  params.lights = camera::initialLights(scene);
   params.indirect = false;
   const image::ImageRGBA32F engine = renderer.renderOffscreen(params, {kSize, kSize}, true).hdr;
 
@@ -199,8 +200,8 @@ TEST_F(Consistency, SponzaDirectLightMatchesTheReference) {
   constexpr uint32_t W = 1280, H = 720;
   passes::Renderer renderer(ctx(), scene);
   passes::FrameParams params;
-  params.camera = passes::initialCamera(scene);
-  params.lights = passes::initialLights(scene);
+  params.camera = camera::initialCamera(scene);
+  params.lights = camera::initialLights(scene);
   params.indirect = false;
   const image::ImageRGBA32F engine = renderer.renderOffscreen(params, {W, H}, true).hdr;
 

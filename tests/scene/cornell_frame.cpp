@@ -8,6 +8,7 @@
 #include <cmath>
 #include <optional>
 
+#include "engine/camera/scene_view.h"
 #include "engine/scene/scene.h"
 #include "passes/renderer.h"
 #include "tests/support/direct_reference.h"
@@ -39,14 +40,14 @@ class CornellFrame : public test::VulkanTest {
 TEST_F(CornellFrame, DirectLightMatchesCpuReferenceAwayFromShadowEdges) {
   passes::Renderer renderer(ctx(), scene_);
   passes::FrameParams params;
-  params.camera = passes::initialCamera(scene_);
-  params.lights = passes::initialLights(scene_);
+  params.camera = camera::initialCamera(scene_);
+  params.lights = camera::initialLights(scene_);
   ASSERT_EQ(params.lights.size(), 1u);
   const scene::Light& light = params.lights[0];
   ASSERT_EQ(light.type, scene::LightType::Area);
   const uint32_t W = 256, H = 256;
   const passes::FrameImages img = renderer.renderOffscreen(params, {W, H}, true);
-  const glm::mat4 viewProj = params.camera.projection(1.0f, passes::nearPlane(scene_), 0.0f) * params.camera.view();
+  const glm::mat4 viewProj = params.camera.projection(1.0f, camera::nearPlane(scene_), 0.0f) * params.camera.view();
   const glm::dvec3 radiance = glm::dvec3(light.color) * double(light.intensity);
   const glm::dvec3 white(0.885809, 0.698859, 0.666422), red(0.570068, 0.0430135, 0.0443706),
       green(0.105421, 0.37798, 0.076425);
@@ -106,8 +107,8 @@ TEST_F(CornellFrame, DirectLightMatchesCpuReferenceAwayFromShadowEdges) {
 TEST_F(CornellFrame, PublishedCameraShowsRedLeftGreenRightLightOnCeiling) {
   passes::Renderer renderer(ctx(), scene_);
   passes::FrameParams params;
-  params.camera = passes::initialCamera(scene_);
-  params.lights = passes::initialLights(scene_);
+  params.camera = camera::initialCamera(scene_);
+  params.lights = camera::initialLights(scene_);
   const uint32_t W = 128, H = 128;
   const passes::FrameImages img = renderer.renderOffscreen(params, {W, H}, true);
   auto at = [&](double fx, double fy) {
@@ -126,8 +127,8 @@ TEST_F(CornellFrame, PublishedCameraShowsRedLeftGreenRightLightOnCeiling) {
 TEST_F(CornellFrame, StaticLightsRenderShadowMapsOnceAndEveryPassIsTimed) {
   passes::Renderer renderer(ctx(), scene_);
   passes::FrameParams params;
-  params.camera = passes::initialCamera(scene_);
-  params.lights = passes::initialLights(scene_);
+  params.camera = camera::initialCamera(scene_);
+  params.lights = camera::initialLights(scene_);
   renderer.renderOffscreen(params, {64, 64}, false);
   EXPECT_NE(renderer.plan().findPass("shadow maps"), nullptr);
   renderer.renderOffscreen(params, {64, 64}, false);
@@ -147,8 +148,8 @@ TEST_F(CornellFrame, StaticLightsRenderShadowMapsOnceAndEveryPassIsTimed) {
 TEST_F(CornellFrame, IndirectIrradianceInputIsMultipliedByThePixelsAlbedoAndToggles) {
   passes::Renderer renderer(ctx(), scene_);
   passes::FrameParams params;
-  params.camera = passes::initialCamera(scene_);
-  params.lights = passes::initialLights(scene_);
+  params.camera = camera::initialCamera(scene_);
+  params.lights = camera::initialLights(scene_);
   const glm::vec4 e(3.0f, 2.0f, 1.0f, 0.0f);  // a uniform incident irradiance
   std::vector<glm::vec4> indirect(renderer.gpuScene().vertexCount(), e);
   renderer.indirectIrradiance().upload(indirect.data(), indirect.size() * sizeof(glm::vec4));

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "engine/camera/scene_view.h"
 #include "engine/pathtrace/path_tracer.h"
 #include "engine/scene/scene.h"
 #include "passes/renderer.h"
@@ -34,8 +35,8 @@ glm::dvec3 meanOf(const image::ImageRGBA32F& img, uint32_t x0, uint32_t y0, uint
 }
 
 TEST_F(ReferenceCornell, DirectLightAgreesWithTheEngine) {
-  const camera::CameraPose cam = passes::initialCamera(scene_);
-  const std::vector<scene::Light> lights = passes::initialLights(scene_);
+  const camera::CameraPose cam = camera::initialCamera(scene_);
+  const std::vector<scene::Light> lights = camera::initialLights(scene_);
 
   passes::Renderer renderer(ctx(), scene_);
   passes::FrameParams params;
@@ -94,12 +95,12 @@ TEST_F(ReferenceCornell, DirectLightAgreesWithTheEngine) {
 }
 
 TEST_F(ReferenceCornell, IndirectLightBleedsTheWallColours) {
-  const camera::CameraPose cam = passes::initialCamera(scene_);
+  const camera::CameraPose cam = camera::initialCamera(scene_);
   pathtrace::PathTraceSettings s;
   s.width = s.height = 64;
   s.spp = 32;
   const pathtrace::PathTracer tracer(scene_);
-  const pathtrace::PathTraceResult r = tracer.render(cam, passes::initialLights(scene_), s);
+  const pathtrace::PathTraceResult r = tracer.render(cam, camera::initialLights(scene_), s);
   // The white floor near the red wall is reddish in indirect light, near the green wall greenish.
   const glm::dvec3 nearRed = meanOf(r.indirect, 8, 56, 20, 62), nearGreen = meanOf(r.indirect, 44, 56, 56, 62);
   EXPECT_GT(nearRed.r / nearRed.g, 1.15 * nearGreen.r / nearGreen.g);

@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "engine/camera/scene_view.h"
 #include "engine/scene/scene.h"
 #include "passes/renderer.h"
 #include "tests/support/vulkan_test.h"
@@ -18,8 +19,8 @@ TEST_F(SponzaRender, RendersAt1080pAnd4K) {
   const scene::Scene scene = scene::loadScene(path);
   passes::Renderer renderer(ctx(), scene);
   passes::FrameParams params;
-  params.camera = passes::initialCamera(scene);
-  params.lights = passes::initialLights(scene);
+  params.camera = camera::initialCamera(scene);
+  params.lights = camera::initialLights(scene);
   for (VkExtent2D size : {VkExtent2D{1920, 1080}, VkExtent2D{3840, 2160}}) {
     const auto t0 = std::chrono::steady_clock::now();
     const passes::FrameImages img = renderer.renderOffscreen(params, size, false);

@@ -1,4 +1,4 @@
-#include "engine/bake/bake.h"
+#include "engine/bake/bake_scene.h"
 
 #include <chrono>
 #include <cstdio>
