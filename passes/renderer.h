@@ -20,7 +20,7 @@
 #include "framegraph/timer.h"
 #include "passes/display.h"
 #include "passes/forward.h"
-#include "passes/radiosity.h"
+#include "passes/radiosity/radiosity.h"
 #include "passes/shadow_maps.h"
 
 namespace bounce::vk {

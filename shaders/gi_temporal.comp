@@ -16,7 +16,7 @@ layout(local_size_x = 64) in;
 
 layout(set = 0, binding = 0, std430) readonly buffer RowStart { uint blockRowStart[]; };
 layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]; };
-layout(set = 0, binding = 2, std430) readonly buffer Data { uint blockData[]; };
+layout(set = 0, binding = 2, std430) readonly buffer Data { uint blockData[]; };  // GPU layout (shared.h)
 layout(set = 0, binding = 3, std430) readonly buffer RowColour { vec4 rowColour[]; };
 layout(set = 0, binding = 4, std430) readonly buffer RowWeight { float rowWeight[]; };
 layout(set = 0, binding = 5, std430) readonly buffer Tables { uvec2 tables[]; };  // threshold, alias
@@ -54,7 +54,7 @@ void sampleRow(uint B) {
     uint key = hash(push.sampling.y ^ 0xa511e9b3u);
     key = hash(key ^ row);
     key = hash(key ^ (push.sampling.z * 0x9e3779b9u + 0x632be5abu));
-    uint wordsPerBlock = 3u + B * B / 4u + B / 4u, inBlock = row % B;
+    uint wordsPerBlock = 8u + B * B / 4u, inBlock = row % B;  // the gather's GPU layout
     vec3 rc = rowColour[row].rgb;
     float g = push.params.x;
     const float inv255 = uintBitsToFloat(0x3b808081u);  // float(1 / 255), as in the CPU decode
@@ -74,7 +74,7 @@ void sampleRow(uint B) {
       // The weights w of the row's B entries (alias_table.h): codes and block map.
       precise float S = (0.2126 * abs(scale.x) + 0.7152 * abs(scale.y)) + 0.0722 * abs(scale.z);
       precise float O = (0.2126 * abs(offset.x) + 0.7152 * abs(offset.y)) + 0.0722 * abs(offset.z);
-      uint col0 = blockColumn[block] * B, codeWord = base + 3u + inBlock * (B / 4u);
+      uint col0 = blockColumn[block] * B, codeWord = base + 4u + inBlock * (B / 4u);
       uint codes[4];  // the row's B codes (B / 4 words)
       for (uint k = 0u; k < B / 4u; ++k) codes[k] = blockData[codeWord + k];
       // Two passes without local arrays or breaks (lavapipe runs 8 rows per SIMD group; a
@@ -118,7 +118,7 @@ void sampleRow(uint B) {
       precise float t = float(code) * inv255;
       precise float u = t * t;
       precise vec3 mapped = scale * u + offset * t;
-      vec3 chroma = blockRowChroma(blockData[base + 3u + B * B / 4u + inBlock / 4u], inBlock);
+      vec3 chroma = blockRowChroma(blockData[base + 4u + B * B / 4u + inBlock / 4u], inBlock);
       precise vec3 v = (rc * g) * (mapped * chroma);
       acc += (v / pickWeight) * y[col0 + pick].rgb;
     }

@@ -77,6 +77,32 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
   return *this;
 }
 
+BufferView::BufferView(const Context& c, VkBuffer buffer, VkFormat format, VkDeviceSize offset, VkDeviceSize range)
+    : ctx(&c) {
+  VkBufferViewCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  ci.buffer = buffer;
+  ci.format = format;
+  ci.offset = offset;
+  ci.range = range;
+  if (vkCreateBufferView(c.device(), &ci, nullptr, &view) != VK_SUCCESS)
+    throw Error("cannot create a texel buffer view of " + std::to_string(range) + " bytes at " + std::to_string(offset));
+}
+
+BufferView::~BufferView() {
+  if (ctx && view) vkDestroyBufferView(ctx->device(), view, nullptr);
+}
+
+BufferView::BufferView(BufferView&& o) noexcept { *this = std::move(o); }
+
+BufferView& BufferView::operator=(BufferView&& o) noexcept {
+  if (this != &o) {
+    this->~BufferView();
+    ctx = std::exchange(o.ctx, nullptr);
+    view = std::exchange(o.view, VK_NULL_HANDLE);
+  }
+  return *this;
+}
+
 void Buffer::upload(const void* data, VkDeviceSize bytes, VkDeviceSize offset) {
   if (bytes == 0) return;
   if (offset + bytes > size) throw Error("buffer upload out of range");

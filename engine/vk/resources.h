@@ -37,6 +37,24 @@ struct Buffer {
   void download(void* data, VkDeviceSize bytes, VkDeviceSize offset = 0) const;
 };
 
+// An owned texel-buffer view of bytes [offset, offset + range) of a buffer (VK_WHOLE_SIZE: to
+// its end), as the passes bind large arrays (a texel fetch is a vectorised gather on
+// lavapipe, a storage-buffer load at differing addresses a loop over the SIMD lanes).
+struct BufferView {
+  const Context* ctx = nullptr;
+  VkBufferView view = VK_NULL_HANDLE;
+
+  BufferView() = default;
+  BufferView(const Context& ctx, VkBuffer buffer, VkFormat format, VkDeviceSize offset = 0,
+             VkDeviceSize range = VK_WHOLE_SIZE);
+  ~BufferView();
+  BufferView(BufferView&& o) noexcept;
+  BufferView& operator=(BufferView&& o) noexcept;
+  BufferView(const BufferView&) = delete;
+  BufferView& operator=(const BufferView&) = delete;
+  explicit operator bool() const { return view != VK_NULL_HANDLE; }
+};
+
 struct Image {
   const Context* ctx = nullptr;
   VkImage image = VK_NULL_HANDLE;

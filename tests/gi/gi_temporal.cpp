@@ -386,6 +386,31 @@ TEST_F(GiTemporalGpu, EqualsCpuReferenceOnCornellBake) {
   EXPECT_LE(b.bake.aliasTables.bytes(), b.bake.matrix.bytes());
 }
 
+// Small bindings (16 KiB): the block data and the alias entries come in several chunks of
+// whole block rows (vk::chunkUnits), and every frame's H is the same as with one binding, bit
+// for bit, over a light move.
+TEST_F(GiTemporalGpu, ChunkedEqualsOneBinding) {
+  const Baked& b = cornell();
+  passes::RendererSettings one = temporalSettings(16), chunked = temporalSettings(16);
+  chunked.gi.maxBindingBytes = 16 * 1024;
+  ASSERT_GT(b.bake.matrix.bytes(), 2 * chunked.gi.maxBindingBytes);  // so there are several chunks
+  ASSERT_GT(b.bake.aliasTables.entries.size() * 8, 2 * chunked.gi.maxBindingBytes);
+  passes::Renderer r1(ctx(), b.render, one, &b.bake), r2(ctx(), b.render, chunked, &b.bake);
+  EXPECT_EQ(r1.radiosity()->temporal()->chunkCount(), 1u);
+  EXPECT_GT(r2.radiosity()->temporal()->chunkCount(), 2u);
+  passes::FrameParams p = cornellFrame(b.render);
+  for (int f = 0; f < 4; ++f) {
+    if (f == 2) p.lights[0].position.x += 60;
+    r1.renderOffscreen(p, {16, 16}, false);
+    r2.renderOffscreen(p, {16, 16}, false);
+    ASSERT_TRUE(hasPass(r2.plan(), "gi temporal")) << f;
+    const std::vector<glm::vec3> h1 = r1.radiosity()->readIrradiance(), h2 = r2.radiosity()->readIrradiance();
+    ASSERT_EQ(h1.size(), h2.size());
+    ASSERT_TRUE(std::any_of(h2.begin(), h2.end(), [](const glm::vec3& v) { return v != glm::vec3(0); }));
+    for (size_t i = 0; i < h1.size(); ++i) ASSERT_EQ(h1[i], h2[i]) << "frame " << f << ", patch " << i;
+  }
+}
+
 // Static light: the pass runs settleFrames() frames and stops (the indirect light then does not
 // change at all); a light change runs it again.
 TEST_F(GiTemporalGpu, RunsUntilSettledThenStops) {

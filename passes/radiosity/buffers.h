@@ -1,0 +1,74 @@
+#pragma once
+// What the radiosity GI nodes share to make and read their buffers and record their
+// dispatches: uploads into device-local storage buffers, per-patch vec4 vectors, the
+// binding list of a compute shader that binds its resources in order, the GiPush push.
+#include <algorithm>
+#include <cstdint>
+#include <initializer_list>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "engine/bake/compression.h"
+#include "engine/vk/pipeline.h"
+#include "engine/vk/resources.h"
+#include "shaders/shared.h"
+
+namespace bounce::passes::gi {
+
+// Invocations per workgroup of the one-row-per-invocation GI shaders (local_size_x).
+constexpr uint32_t kGroup = 64;
+inline uint32_t groups(uint32_t invocations) { return (invocations + kGroup - 1) / kGroup; }
+// Patches padded to whole workgroups (B0, H and the dense rows have this many entries).
+inline uint32_t paddedRows(uint32_t patches) { return (patches + kGroup - 1) / kGroup * kGroup; }
+// The most vec4 a GI shader reads through a uniform buffer (64 KiB: every vector bound whole,
+// since on lavapipe a uniform load at differing addresses is a gather, a storage load a loop
+// over the SIMD lanes).
+constexpr uint32_t kUniformVectorRows = 4096;
+
+// A device-local storage buffer holding `bytes` of `data` (at least 16 bytes: an empty array
+// still binds), with extra usage flags (texel views, uniform use).
+vk::Buffer uploadBuffer(const vk::Context& ctx, const void* data, VkDeviceSize bytes, const char* name,
+                        VkBufferUsageFlags extraUsage = 0);
+template <class T>
+vk::Buffer uploadBuffer(const vk::Context& ctx, const std::vector<T>& data, const char* name,
+                        VkBufferUsageFlags extraUsage = 0) {
+  return uploadBuffer(ctx, data.data(), VkDeviceSize(data.size()) * sizeof(T), name, extraUsage);
+}
+vk::Buffer zeroedBuffer(const vk::Context& ctx, VkDeviceSize bytes, const char* name, VkBufferUsageFlags extraUsage = 0);
+
+// A zeroed vec4-per-row buffer that shaders read as a uniform buffer (all 64 KiB bound) where
+// `rows` fit kUniformVectorRows and the device allows it, else as a storage buffer (with
+// `otherwise`, e.g. texel-buffer use). `uniform` says which.
+vk::Buffer rowVectorBuffer(const vk::Context& ctx, uint32_t rows, bool& uniform, const char* name,
+                           VkBufferUsageFlags otherwise = 0);
+
+// The blocks of a compressed matrix in the layout the GPU reads (gi gather, gi temporal):
+// each block a uvec4 header (its 3 header words and a zero), the codes, its chroma words
+// padded to a uvec4 (docs/bake-format.md).
+std::vector<uint32_t> gpuBlockWords(const bake::CompressedMatrix& m);
+
+// The first n vec4 of a buffer, as vec3 (waits for nothing: call after the frame's fence).
+std::vector<glm::vec3> readVec3(const vk::Buffer& b, uint32_t n);
+
+// Bindings 0, 1, ... of a compute shader, of these types.
+std::vector<vk::Binding> computeBindings(std::initializer_list<VkDescriptorType> types);
+
+// Storage buffers at bindings first, first + 1, ... (whole buffers).
+vk::DescriptorWrites& storageBuffers(vk::DescriptorWrites& writes, uint32_t first,
+                                     std::initializer_list<VkBuffer> buffers);
+
+// One dispatch of a compute shader: binds the pipeline, pushes its descriptors and its push
+// constants (GiPush, GiTemporalPush), dispatches groupsX workgroups.
+void dispatch(const vk::Context& ctx, VkCommandBuffer cmd, const vk::Pipeline& p, vk::DescriptorWrites& writes,
+              const void* push, uint32_t pushBytes, uint32_t groupsX);
+template <class Push>
+void dispatch(const vk::Context& ctx, VkCommandBuffer cmd, const vk::Pipeline& p, vk::DescriptorWrites& writes,
+              const Push& push, uint32_t groupsX) {
+  dispatch(ctx, cmd, p, writes, &push, sizeof(Push), groupsX);
+}
+
+// The summed sizes of the buffers that exist.
+VkDeviceSize bytesOf(std::initializer_list<const vk::Buffer*> buffers);
+
+}  // namespace bounce::passes::gi
