@@ -1,5 +1,7 @@
 # All dependencies come from Debian bookworm packages (scripts/setup.sh installs them).
-# See ../shared/env-notes.md for the quirks worked around here.
+# Debian's CMake configs for OpenColorIO and OpenSubdiv do not work (OCIO's resolves wrong
+# paths, OpenSubdiv's names static libraries that are not shipped): both are found by hand
+# below; glslang is static only.
 find_package(Vulkan REQUIRED)
 find_package(glslang CONFIG REQUIRED)
 find_package(glfw3 REQUIRED)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Writes content/cornell-box.gltf: the Cornell Box (Cornell University Program of Computer
 Graphics, "Cornell Box Data", http://www.graphics.cornell.edu/online/box/data.html) as one
-self-contained glTF 2.0 file. Facts used are collected in shared/reference/cornell-box.md.
+self-contained glTF 2.0 file (docs/design.md, "The built-in Cornell Box", says what it holds).
 
 - Geometry: the published vertex lists, in millimetres, in the published order. Each quad
   (v0 v1 v2 v3) becomes triangles (v0 v1 v2) and (v0 v2 v3); with glTF's counter-clockwise

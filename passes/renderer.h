@@ -7,7 +7,7 @@
 // maps for unchanged lights) or culled by the graph (a pass with no consumer).
 // One frame in flight: each frame waits for the previous one's fence, which keeps uniform
 // uploads and timestamp reads simple. A host engine with its own frame graph uses the
-// passes directly (see README, "Integrating").
+// passes directly (docs/integrating.md).
 #include <memory>
 #include <optional>
 #include <vector>

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# The GPU checks that lavapipe cannot make (README, Limits): on a machine with a Vulkan GPU,
+# The GPU checks that lavapipe cannot make (docs/gpu-checks.md): on a machine with a Vulkan GPU,
 # runs the bench from .device/pack.tar.xz (scripts/device-pack.sh) on the Cornell Box, and on
 # Sponza where the pack brought it, at about 4k and 8k patches, side by side in one run each:
 #  - the multi-bounce gather against the classic gathers (dense and sparse F), K = 1, 3, 8, inf
-#    (issue 3: 10x at K = 3, t(8) / t(1)), block16 (and uncompressed on the Cornell Box);
-#  - temporal radiosity at Q = 8 and 32 against the gather (issue 5: 50x at N >= 8k, Q = 32).
+#    (the targets: 10x at K = 3, t(8) / t(1) <= 1.1), block16 (and uncompressed on the Cornell Box);
+#  - temporal radiosity at Q = 8 and 32 against the gather (the target: 50x at N >= 8k, Q = 32).
 # Writes device-cornell.* and device-sponza.* (json, csv, log) to $OUT (default out/device).
 # QUICK=1: small configurations (a check of the pack itself, about a minute on lavapipe).
 # LIMIT_CORNELL, LIMIT_SPONZA: seconds per scene (default 200 and 300).

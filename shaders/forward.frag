@@ -1,7 +1,7 @@
 #version 450
 // Forward shading: direct Lambertian light per pixel with shadow maps and textured albedo,
 // plus indirect irradiance from the GI passes times the pixel's own albedo (so texture
-// detail survives; see ../shared/design/methods.md). Output: scene-linear HDR radiance.
+// detail survives; docs/design.md, "Shading"). Output: scene-linear HDR radiance.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 

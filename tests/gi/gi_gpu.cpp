@@ -342,7 +342,7 @@ TEST_F(GiGpu, FirstBounceOverSenderSamples) {
   });
 }
 
-// The stated bound of the compressed matrix (README) for the Cornell Box, whose saturated
+// The stated bound of the compressed matrix (docs/measurements.md) for the Cornell Box, whose saturated
 // walls are the format's hardest case: mean relative error of the indirect light per patch
 // against the exact infinite-bounce solution below 5 % at this coarse 411-patch bake
 // (measured 2.6 %).

@@ -1,5 +1,5 @@
-// The built-in Cornell Box (content/cornell-box.gltf) against the published data collected in
-// shared/reference/cornell-box.md.
+// The built-in Cornell Box (content/cornell-box.gltf) against the published Cornell Box data
+// (Cornell University Program of Computer Graphics; docs/design.md, "The built-in Cornell Box").
 #include "engine/scene/scene.h"
 
 #include <gtest/gtest.h>
