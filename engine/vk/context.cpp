@@ -158,10 +158,77 @@ VkBool32 VKAPI_PTR Context::messengerCallback(VkDebugUtilsMessageSeverityFlagBit
   return VK_FALSE;
 }
 
+namespace {
+
+// Chained into vkCreateInstance too, so that messages from vkCreateInstance/vkDestroyInstance
+// are caught.
+VkDebugUtilsMessengerCreateInfoEXT messengerCreateInfo(PFN_vkDebugUtilsMessengerCallbackEXT callback, void* user) {
+  VkDebugUtilsMessengerCreateInfoEXT info{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+  info.messageSeverity =
+      VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+  info.messageType =
+      VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+  info.pfnUserCallback = callback;
+  info.pUserData = user;
+  return info;
+}
+
+// The device --device N names, if it meets bounce's requirements.
+VkPhysicalDevice requestedDevice(const std::vector<VkPhysicalDevice>& pds, int index, bool swapchain) {
+  if (index >= int(pds.size())) {
+    std::string list;
+    for (uint32_t i = 0; i < pds.size(); ++i) {
+      VkPhysicalDeviceProperties p;
+      vkGetPhysicalDeviceProperties(pds[i], &p);
+      list += "\n  " + std::to_string(i) + ": " + p.deviceName;
+    }
+    throw Error("--device " + std::to_string(index) + " is out of range; devices:" + list);
+  }
+  const auto missing = missingRequirements(queryCapabilities(pds[index]), swapchain);
+  if (!missing.empty()) {
+    std::string all;
+    for (const auto& m : missing) all += "\n  " + m;
+    throw Error("Vulkan device " + std::to_string(index) + " cannot run bounce:" + all);
+  }
+  return pds[index];
+}
+
+// The best-ranked device type among those that meet the requirements (the first of a rank).
+VkPhysicalDevice bestDevice(const std::vector<VkPhysicalDevice>& pds, bool swapchain) {
+  VkPhysicalDevice best = VK_NULL_HANDLE;
+  std::string rejected;
+  int bestRank = -1;
+  for (VkPhysicalDevice pd : pds) {
+    const auto missing = missingRequirements(queryCapabilities(pd), swapchain);
+    if (!missing.empty()) {
+      for (const auto& m : missing) rejected += "\n  " + m;
+      continue;
+    }
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(pd, &p);
+    if (typeRank(p.deviceType) > bestRank) {
+      bestRank = typeRank(p.deviceType);
+      best = pd;
+    }
+  }
+  if (!best) throw Error("no Vulkan device can run bounce:" + rejected);
+  return best;
+}
+
+}  // namespace
+
 Context::Context(const ContextOptions& options)
     : printValidation_(options.printValidation),
       log_(options.log ? options.log : std::make_shared<MessageLog>()) {
-  // --- instance
+  createInstance(options);
+  choosePhysicalDevice(options);
+  createDevice(options);
+  loadDeviceFunctions();
+  createCommandPool();
+}
+
+// The instance with the validation layer and the debug-utils messenger when asked for.
+void Context::createInstance(const ContextOptions& options) {
   std::vector<const char*> layers;
   std::vector<const char*> extensions = options.instanceExtensions;
   if (options.validation) {
@@ -180,14 +247,7 @@ Context::Context(const ContextOptions& options)
   app.pEngineName = "bounce";
   app.apiVersion = VK_API_VERSION_1_3;
 
-  VkDebugUtilsMessengerCreateInfoEXT messengerInfo{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
-  messengerInfo.messageSeverity =
-      VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
-  messengerInfo.messageType =
-      VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
-  messengerInfo.pfnUserCallback = &Context::messengerCallback;
-  messengerInfo.pUserData = this;
-
+  VkDebugUtilsMessengerCreateInfoEXT messengerInfo = messengerCreateInfo(&Context::messengerCallback, this);
   const VkValidationFeatureEnableEXT syncFeature = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
   VkValidationFeaturesEXT validationFeatures{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
   validationFeatures.enabledValidationFeatureCount = 1;
@@ -200,7 +260,6 @@ Context::Context(const ContextOptions& options)
   ici.enabledExtensionCount = uint32_t(extensions.size());
   ici.ppEnabledExtensionNames = extensions.data();
   if (options.validation && debugUtils_) {
-    // Chained so that messages from vkCreateInstance/vkDestroyInstance are caught too.
     ici.pNext = &messengerInfo;
     if (options.syncValidation) messengerInfo.pNext = &validationFeatures;
   }
@@ -215,51 +274,18 @@ Context::Context(const ContextOptions& options)
         vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
     BOUNCE_VK(create(instance_, &messengerInfo, nullptr, &messenger_));
   }
+}
 
-  // --- physical device
+// The requested device or the best one, and what bounce reads of it once.
+void Context::choosePhysicalDevice(const ContextOptions& options) {
   uint32_t count = 0;
   vkEnumeratePhysicalDevices(instance_, &count, nullptr);
   std::vector<VkPhysicalDevice> pds(count);
   vkEnumeratePhysicalDevices(instance_, &count, pds.data());
   if (pds.empty()) throw Error("no Vulkan physical device found (Debian: apt-get install mesa-vulkan-drivers)");
+  physical_ = options.deviceIndex >= 0 ? requestedDevice(pds, options.deviceIndex, options.swapchain)
+                                       : bestDevice(pds, options.swapchain);
 
-  if (options.deviceIndex >= 0) {
-    if (options.deviceIndex >= int(pds.size())) {
-      std::string list;
-      for (uint32_t i = 0; i < count; ++i) {
-        VkPhysicalDeviceProperties p;
-        vkGetPhysicalDeviceProperties(pds[i], &p);
-        list += "\n  " + std::to_string(i) + ": " + p.deviceName;
-      }
-      throw Error("--device " + std::to_string(options.deviceIndex) + " is out of range; devices:" + list);
-    }
-    const auto caps = queryCapabilities(pds[options.deviceIndex]);
-    const auto missing = missingRequirements(caps, options.swapchain);
-    if (!missing.empty()) {
-      std::string all;
-      for (const auto& m : missing) all += "\n  " + m;
-      throw Error("Vulkan device " + std::to_string(options.deviceIndex) + " cannot run bounce:" + all);
-    }
-    physical_ = pds[options.deviceIndex];
-  } else {
-    std::string rejected;
-    int bestRank = -1;
-    for (VkPhysicalDevice pd : pds) {
-      const auto caps = queryCapabilities(pd);
-      const auto missing = missingRequirements(caps, options.swapchain);
-      if (!missing.empty()) {
-        for (const auto& m : missing) rejected += "\n  " + m;
-        continue;
-      }
-      VkPhysicalDeviceProperties p;
-      vkGetPhysicalDeviceProperties(pd, &p);
-      if (typeRank(p.deviceType) > bestRank) {
-        bestRank = typeRank(p.deviceType);
-        physical_ = pd;
-      }
-    }
-    if (!physical_) throw Error("no Vulkan device can run bounce:" + rejected);
-  }
   vkGetPhysicalDeviceProperties(physical_, &properties_);
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
   queueFamily_ = uint32_t(universalFamily(physical_, &timestampValidBits_));
@@ -269,8 +295,11 @@ Context::Context(const ContextOptions& options)
   VkPhysicalDeviceProperties2 props2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &driver};
   vkGetPhysicalDeviceProperties2(physical_, &props2);
   driverInfo_ = std::string(driver.driverName) + " " + driver.driverInfo;
+}
 
-  // --- logical device
+// The logical device with its one universal queue: synchronization2 and dynamic rendering on,
+// the optional features bounce uses where the device has them.
+void Context::createDevice(const ContextOptions& options) {
   const bool is13 = properties_.apiVersion >= VK_API_VERSION_1_3;
   std::vector<const char*> devExts{VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
   if (options.swapchain) devExts.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
@@ -307,7 +336,11 @@ Context::Context(const ContextOptions& options)
   dci.ppEnabledExtensionNames = devExts.data();
   BOUNCE_VK(vkCreateDevice(physical_, &dci, nullptr, &device_));
   vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
+}
 
+// Entry points that are core in 1.3 and KHR extensions in 1.2, and the debug-utils ones.
+void Context::loadDeviceFunctions() {
+  const bool is13 = properties_.apiVersion >= VK_API_VERSION_1_3;
   auto load = [&](const char* core, const char* khr) {
     PFN_vkVoidFunction f = is13 ? vkGetDeviceProcAddr(device_, core) : nullptr;
     if (!f) f = vkGetDeviceProcAddr(device_, khr);
@@ -330,7 +363,9 @@ Context::Context(const ContextOptions& options)
     fn_.setDebugUtilsObjectName = reinterpret_cast<PFN_vkSetDebugUtilsObjectNameEXT>(
         vkGetInstanceProcAddr(instance_, "vkSetDebugUtilsObjectNameEXT"));
   }
+}
 
+void Context::createCommandPool() {
   VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
   pci.queueFamilyIndex = queueFamily_;

@@ -116,6 +116,13 @@ class Context {
                                               const VkDebugUtilsMessengerCallbackDataEXT* data,
                                               void* user);
 
+  // The constructor's stages, in order.
+  void createInstance(const ContextOptions& options);        // with the validation messenger
+  void choosePhysicalDevice(const ContextOptions& options);  // and its properties, queue family
+  void createDevice(const ContextOptions& options);          // and its queue
+  void loadDeviceFunctions();
+  void createCommandPool();
+
   VkInstance instance_ = VK_NULL_HANDLE;
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;
