@@ -1,9 +1,12 @@
 #include "engine/vk/pipeline.h"
 
+#include <string>
 #include <utility>
 
+#include "engine/error.h"
 #include "engine/vk/check.h"
 #include "engine/vk/context.h"
+#include "engine/vk/spirv_reflect.h"
 
 namespace bounce::vk {
 
@@ -80,6 +83,17 @@ Pipeline createComputePipeline(const Context& ctx, std::span<const uint32_t> spi
   return p;
 }
 
+Pipeline createComputePipeline(const Context& ctx, std::span<const uint32_t> spirv, const char* name) {
+  const std::string what = name ? name : "compute shader";
+  const SpirvReflection shader = reflectSpirv(spirv, what);
+  if (shader.stage != VK_SHADER_STAGE_COMPUTE_BIT) throw Error("SPIR-V of " + what + ": not a compute shader");
+  for (const Binding& b : shader.bindings)
+    if (b.count == 0)
+      throw Error("SPIR-V of " + what + ": binding " + std::to_string(b.binding) +
+                  " is a runtime-sized array; give its count with an explicit binding list");
+  return createComputePipeline(ctx, spirv, shader.bindings, shader.pushConstantBytes, name);
+}
+
 Pipeline createGraphicsPipeline(const Context& ctx, const GraphicsPipelineDesc& d) {
   Pipeline p;
   p.ctx = &ctx;
@@ -89,8 +103,9 @@ Pipeline createGraphicsPipeline(const Context& ctx, const GraphicsPipelineDesc& 
   VkShaderModule vs = createShaderModule(ctx, d.vertexSpirv);
   VkShaderModule fs = d.fragmentSpirv.empty() ? VK_NULL_HANDLE : createShaderModule(ctx, d.fragmentSpirv);
   VkPipelineShaderStageCreateInfo stages[2]{};
-  stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vs, "main"};
-  stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, fs, "main"};
+  const VkStructureType stageInfo = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+  stages[0] = {stageInfo, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vs, "main"};
+  stages[1] = {stageInfo, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, fs, "main"};
 
   VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
   vi.vertexBindingDescriptionCount = uint32_t(d.vertexBindings.size());

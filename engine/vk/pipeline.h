@@ -61,6 +61,12 @@ Pipeline createComputePipeline(const Context& ctx, std::span<const uint32_t> spi
                                const std::vector<Binding>& bindings, uint32_t pushConstantBytes,
                                const char* name = nullptr);
 
+// The same with the layout read from the shader (engine/vk/spirv_reflect.h): its set-0
+// bindings and its push-constant block, all in the compute stage. Throws bounce::Error naming
+// `name` for SPIR-V that reflectSpirv rejects, that is not a compute shader, or that declares a
+// runtime-sized descriptor array (its count is the caller's: use the overload above).
+Pipeline createComputePipeline(const Context& ctx, std::span<const uint32_t> spirv, const char* name = nullptr);
+
 // Full-extent viewport (depth 0..1) and scissor, for the dynamic state every pipeline uses.
 void setViewportAndScissor(VkCommandBuffer cmd, VkExtent2D extent);
 
