@@ -1,7 +1,7 @@
 // SPIR-V reflection (engine/vk/spirv_reflect.h) against every compute shader of the product -
-// the binding lists and push-constant sizes passes/radiosity.cpp writes by hand - the frame
-// graph's test shaders, a fragment shader, shaders compiled here for each descriptor type and
-// block layout, and malformed words. No GPU: glslang compiles, nothing is created.
+// the binding lists and push-constant sizes the GI passes (passes/radiosity) write by hand -
+// the frame graph's test shaders, a fragment shader, shaders compiled here for each descriptor
+// type and block layout, and malformed words. No GPU: glslang compiles, nothing is created.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -97,8 +97,8 @@ constexpr uint32_t kOpTypeImage = 25, kOpDecorate = 71, kDecorationDescriptorSet
 
 }  // namespace
 
-// The lists passes/radiosity.cpp passes to createComputePipeline, shader by shader (gather and
-// spread in both variants), with sizeof of the push structs the passes push.
+// The lists the GI passes (passes/radiosity) give createComputePipeline, shader by shader
+// (gather and spread in both variants), with sizeof of the push structs the passes push.
 TEST(SpirvReflect, ProductComputeShadersMatchTheirHandWrittenBindings) {
   const std::vector<Layout> shaders = {
       {"gi gather", spv_gi_gather_comp, {SB, SB, UTB, UB, SB, SB}, kGiPush, {16, 1, 1}},
