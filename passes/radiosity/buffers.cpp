@@ -41,13 +41,6 @@ std::vector<glm::vec3> readVec3(const vk::Buffer& b, uint32_t n) {
   return std::vector<glm::vec3>(v.begin(), v.end());
 }
 
-std::vector<vk::Binding> computeBindings(std::initializer_list<VkDescriptorType> types) {
-  std::vector<vk::Binding> b;
-  uint32_t i = 0;
-  for (VkDescriptorType t : types) b.push_back({i++, t, VK_SHADER_STAGE_COMPUTE_BIT});
-  return b;
-}
-
 vk::DescriptorWrites& storageBuffers(vk::DescriptorWrites& writes, uint32_t first,
                                      std::initializer_list<VkBuffer> buffers) {
   for (VkBuffer b : buffers) writes.buffer(first++, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, b);

@@ -1,7 +1,8 @@
 #pragma once
 // What the radiosity GI nodes share to make and read their buffers and record their
-// dispatches: uploads into device-local storage buffers, per-patch vec4 vectors, the
-// binding list of a compute shader that binds its resources in order, the GiPush push.
+// dispatches: uploads into device-local storage buffers, per-patch vec4 vectors, the blocks'
+// GPU layout, one dispatch. (Their pipelines' bindings come from the shaders themselves:
+// vk::createComputePipeline reflects the SPIR-V.)
 #include <algorithm>
 #include <cstdint>
 #include <initializer_list>
@@ -50,9 +51,6 @@ std::vector<uint32_t> gpuBlockWords(const bake::CompressedMatrix& m);
 
 // The first n vec4 of a buffer, as vec3 (waits for nothing: call after the frame's fence).
 std::vector<glm::vec3> readVec3(const vk::Buffer& b, uint32_t n);
-
-// Bindings 0, 1, ... of a compute shader, of these types.
-std::vector<vk::Binding> computeBindings(std::initializer_list<VkDescriptorType> types);
 
 // Storage buffers at bindings first, first + 1, ... (whole buffers).
 vk::DescriptorWrites& storageBuffers(vk::DescriptorWrites& writes, uint32_t first,

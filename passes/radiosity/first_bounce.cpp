@@ -27,9 +27,7 @@ FirstBounce::FirstBounce(const vk::Context& ctx, const bake::Bake& bake, const v
   rows_ = SparseRows::formFactors(ctx, senderSamples_ ? bake.senderFormFactors : bake.formFactors, n,
                                   uint64_t(n) * std::max(1u, samplesPerPatch), limits,
                                   {"gi form factor rows", "gi form factors"});
-  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, T = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-  pipeline_ = vk::createComputePipeline(ctx, spv_gi_first_bounce_comp, gi::computeBindings({S, T, T, S}),
-                                        sizeof(gpu::GiPush), "gi first bounce");
+  pipeline_ = vk::createComputePipeline(ctx, spv_gi_first_bounce_comp, "gi first bounce");
 }
 
 fg::BufferHandle FirstBounce::importSampleB0(fg::Graph& graph) const {

@@ -23,10 +23,7 @@ InjectPass::InjectPass(const vk::Context& ctx, const bake::PatchSet& ps) : ctx_(
   samples_ = gi::uploadBuffer(ctx, samples, "gi samples");
   uniforms_ = vk::Buffer(ctx, sizeof(gpu::FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
                          vk::MemoryUse::HostVisible, "gi frame uniforms");
-  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, image = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-  pipeline_ = vk::createComputePipeline(ctx, spv_gi_inject_comp,
-                                        gi::computeBindings({VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, image, image, S, S, S, S, S, S}),
-                                        sizeof(gpu::GiPush), "gi inject");
+  pipeline_ = vk::createComputePipeline(ctx, spv_gi_inject_comp, "gi inject");
   shadowSampler_ = vk::createSampler(ctx, VK_FILTER_LINEAR, VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE, true);
 }
 

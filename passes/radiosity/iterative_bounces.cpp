@@ -20,11 +20,9 @@ IterativeBounces::IterativeBounces(const vk::Context& ctx, const bake::SparseMat
   padded_ = gi::paddedRows(n_);
   if (F.rows != n_ || F.rowStart.size() != size_t(n_) + 1) throw Error("radiosity: the bake's form factors do not match its patches");
   limits.requireTexelElements(padded_, "radiosity: the iterative gather's vectors");
-  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, T = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
   if (sparse_) {
     sparseF_ = SparseRows::formFactors(ctx, F, n_, n_, limits, {"gi form factor rows", "gi form factors"});
-    pipeline_ = vk::createComputePipeline(ctx, spv_gi_bounce_sparse_comp, gi::computeBindings({S, T, T, T, S, S, S}),
-                                          sizeof(gpu::GiPush), "gi bounce");
+    pipeline_ = vk::createComputePipeline(ctx, spv_gi_bounce_sparse_comp, "gi bounce");
   } else {
     std::vector<float> rows(size_t(n_) * padded_, 0.0f);
     for (uint32_t i = 0; i < n_; ++i)
@@ -39,8 +37,7 @@ IterativeBounces::IterativeBounces(const vk::Context& ctx, const bake::SparseMat
     for (const vk::UnitChunk& c : denseChunks_)
       denseViews_.emplace_back(ctx, denseF_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, c.windows[0].offset,
                                c.windows[0].range);
-    pipeline_ = vk::createComputePipeline(ctx, spv_gi_bounce_comp, gi::computeBindings({T, T, T, S, S, S}),
-                                          sizeof(gpu::GiPush), "gi bounce");
+    pipeline_ = vk::createComputePipeline(ctx, spv_gi_bounce_comp, "gi bounce");
   }
   for (int k = 0; k < 2; ++k) {
     ping_[k] = gi::zeroedBuffer(ctx, VkDeviceSize(padded_) * 16, k ? "gi bounce b" : "gi bounce a",

@@ -70,10 +70,8 @@ void MatrixGather::createCompressed(const vk::Context& ctx, const bake::Compress
     dataViews_.emplace_back(ctx, blockData_.buffer, VK_FORMAT_R32G32B32A32_UINT, chunk.window.offset,
                             std::min<VkDeviceSize>(chunk.window.range, blockData_.size - chunk.window.offset));
   }
-  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, T = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
   pipeline_ = vk::createComputePipeline(
       ctx, uniformX_ ? std::span<const uint32_t>(spv_gi_gather_comp) : std::span<const uint32_t>(spv_gi_gather_wide_comp),
-      gi::computeBindings({S, S, T, uniformX_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : T, S, S}), sizeof(gpu::GiPush),
       "gi gather");
 }
 
@@ -99,9 +97,7 @@ void MatrixGather::createDense(const vk::Context& ctx, const bake::DenseRGB& m, 
     chunk.window = c.windows[0];
     chunks_.push_back(chunk);
   }
-  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-  pipeline_ = vk::createComputePipeline(ctx, spv_gi_gather_dense_comp, gi::computeBindings({S, S, S, S, S}),
-                                        sizeof(gpu::GiPush), "gi gather dense");
+  pipeline_ = vk::createComputePipeline(ctx, spv_gi_gather_dense_comp, "gi gather dense");
 }
 
 fg::BufferHandle MatrixGather::importColumnColours(fg::Graph& graph) const {

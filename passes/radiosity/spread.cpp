@@ -26,10 +26,9 @@ SpreadPass::SpreadPass(const vk::Context& ctx, const bake::PatchSet& ps, bool hU
     }
   }
   weights_ = gi::uploadBuffer(ctx, weights, "gi vertex weights");
-  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
   pipeline_ = vk::createComputePipeline(
       ctx, hUniform_ ? std::span<const uint32_t>(spv_gi_spread_comp) : std::span<const uint32_t>(spv_gi_spread_wide_comp),
-      gi::computeBindings({S, hUniform_ ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : S, S}), sizeof(gpu::GiPush), "gi spread");
+      "gi spread");
 }
 
 fg::BufferHandle SpreadPass::addToGraph(fg::Graph& graph, fg::BufferHandle h, fg::BufferHandle vertexIndirect) {

@@ -50,11 +50,8 @@ TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMat
                                                : VkDeviceSize(bake::aliasTableStart(m, br * B)) * 8;
                          })},
       "temporal GI: a block row of the matrix");
-  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-  prep_ = vk::createComputePipeline(ctx, spv_gi_temporal_prep_comp, gi::computeBindings({S, S, S, S, S}),
-                                    sizeof(gpu::GiTemporalPush), "gi temporal prep");
-  sample_ = vk::createComputePipeline(ctx, spv_gi_temporal_comp, gi::computeBindings({S, S, S, S, S, S, S, S, S, S, S}),
-                                      sizeof(gpu::GiTemporalPush), "gi temporal");
+  prep_ = vk::createComputePipeline(ctx, spv_gi_temporal_prep_comp, "gi temporal prep");
+  sample_ = vk::createComputePipeline(ctx, spv_gi_temporal_comp, "gi temporal");
   history_ = std::make_unique<fg::HistoryStore>();
 }
 

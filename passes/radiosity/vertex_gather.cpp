@@ -36,11 +36,8 @@ VertexGather::VertexGather(const vk::Context& ctx, const bake::Bake& bake, const
   radiosity_ = gi::zeroedBuffer(ctx, VkDeviceSize(padded_) * 16, "gi patch radiosity",
                                 VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
   radiosityView_ = vk::BufferView(ctx, radiosity_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT);
-  const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, T = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-  radiosityPipe_ = vk::createComputePipeline(ctx, spv_gi_radiosity_comp, gi::computeBindings({S, S, S, S}),
-                                             sizeof(gpu::GiPush), "gi radiosity");
-  gatherPipe_ = vk::createComputePipeline(ctx, spv_gi_vertex_gather_comp, gi::computeBindings({S, T, T, S}),
-                                          sizeof(gpu::GiPush), "gi vertex gather");
+  radiosityPipe_ = vk::createComputePipeline(ctx, spv_gi_radiosity_comp, "gi radiosity");
+  gatherPipe_ = vk::createComputePipeline(ctx, spv_gi_vertex_gather_comp, "gi vertex gather");
 }
 
 fg::BufferHandle VertexGather::addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h,
