@@ -96,6 +96,37 @@ struct GiPush {
   vec4 scale;
 };
 
+// The block-compressed transport matrix (engine/bake/block_format.h; docs/bake-format.md), the
+// one definition of its block layout. The matrix is cut into B x B blocks (B = 8 or 16; the last
+// block row and column padded with zeros); blocks whose entries are all zero are not stored. A
+// stored block (the bake file, CompressedMatrix::blockData) is BOUNCE_BLOCK_WORDS(B) uint32 words:
+//   header, BOUNCE_BLOCK_HEADER_WORDS: the block's map as halves,
+//     word 0: packHalf2x16(scale.r, scale.g)    word 1: packHalf2x16(scale.b, offset.r)
+//     word 2: packHalf2x16(offset.g, offset.b)
+//   codes, BOUNCE_BLOCK_CODE_WORDS(B): the B * B uint8 codes q, row-major, 4 per word, least
+//     significant byte first (BOUNCE_BLOCK_ROW_CODE_WORDS(B) per block row)
+//   chroma, BOUNCE_BLOCK_CHROMA_WORDS(B): one byte per block row, 4 per word, least significant
+//     first: low nibble r, high nibble b, each a signed 4-bit n whose multiplier is 1 + n / 16
+//     (gi_chroma.glsl; a zero byte is neutral)
+// Entry (i, j) of a block, channel c, with t = q / 255 and chroma(i) = (r multiplier, 1, b multiplier):
+//   rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * t^2 + offset_c * t) * chroma_c(i)
+// On the GPU (the gather reads uvec4s, so every block starts on 16 bytes) a block is
+// BOUNCE_GPU_BLOCK_WORDS(B) words: the header and a zero word (BOUNCE_GPU_BLOCK_HEADER_WORDS), the
+// codes as stored, and the chroma words zero padded to one uvec4 (BOUNCE_GPU_BLOCK_CHROMA_WORDS).
+#define BOUNCE_BLOCK_HEADER_WORDS 3u
+#define BOUNCE_GPU_BLOCK_HEADER_WORDS 4u
+#define BOUNCE_BLOCK_ROW_CODE_WORDS(B) ((B) / 4u)
+#define BOUNCE_BLOCK_CODE_WORDS(B) ((B) * (B) / 4u)
+#define BOUNCE_BLOCK_CHROMA_WORDS(B) ((B) / 4u)
+#define BOUNCE_GPU_BLOCK_CHROMA_WORDS 4u
+// Where the codes and the chroma words start in a block, stored and on the GPU.
+#define BOUNCE_BLOCK_CODE_WORD BOUNCE_BLOCK_HEADER_WORDS
+#define BOUNCE_BLOCK_CHROMA_WORD(B) (BOUNCE_BLOCK_HEADER_WORDS + BOUNCE_BLOCK_CODE_WORDS(B))
+#define BOUNCE_GPU_BLOCK_CODE_WORD BOUNCE_GPU_BLOCK_HEADER_WORDS
+#define BOUNCE_GPU_BLOCK_CHROMA_WORD(B) (BOUNCE_GPU_BLOCK_HEADER_WORDS + BOUNCE_BLOCK_CODE_WORDS(B))
+#define BOUNCE_BLOCK_WORDS(B) (BOUNCE_BLOCK_CHROMA_WORD(B) + BOUNCE_BLOCK_CHROMA_WORDS(B))
+#define BOUNCE_GPU_BLOCK_WORDS(B) (BOUNCE_GPU_BLOCK_CHROMA_WORD(B) + BOUNCE_GPU_BLOCK_CHROMA_WORDS)
+
 // Temporal radiosity (passes/radiosity.h, TemporalGather; shaders/gi_temporal*.comp).
 // gi temporal prep:  counts = (patches, padded count P, history valid, 0), params = (w, change gain, 0, 0)
 // gi temporal:       counts = (patches, block size, first row, first block word of the binding),

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <thread>
 
-#include <glm/gtc/packing.hpp>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -22,21 +21,8 @@ uint32_t toThreshold(double keep) {
 }
 
 void checkMatrix(const CompressedMatrix& m) {
-  if (m.blockSize != 8 && m.blockSize != 16)
-    throw Error("alias tables: compressed matrix with block size " + std::to_string(m.blockSize));
   if (m.n == 0) throw Error("alias tables: compressed matrix without patches");
-  if (m.blockRows != (uint64_t(m.n) + m.blockSize - 1) / m.blockSize || m.blockRowStart.size() != m.blockRows + 1ull ||
-      m.blockRowStart.front() != 0 || m.blockRowStart.back() != m.blockColumn.size() ||
-      m.blockData.size() != m.blockCount() * m.wordsPerBlock() || m.rowColour.size() != size_t(m.n) * 4 ||
-      m.columnColour.size() != size_t(m.n) * 4)
-    throw Error("alias tables: the compressed matrix's tables are inconsistent");
-  for (uint32_t r = 0; r < m.blockRows; ++r) {
-    if (m.blockRowStart[r] > m.blockRowStart[r + 1]) throw Error("alias tables: block rows out of order");
-    for (uint32_t k = m.blockRowStart[r]; k < m.blockRowStart[r + 1]; ++k)
-      if (m.blockColumn[k] >= m.blockRows)
-        throw Error("alias tables: block column " + std::to_string(m.blockColumn[k]) + " of " +
-                    std::to_string(m.blockRows));
-  }
+  if (std::string problem = validate(m); !problem.empty()) throw Error("alias tables: compressed matrix: " + problem);
 }
 
 }  // namespace
@@ -108,9 +94,10 @@ namespace {
 
 float lum(float r, float g, float b) { return (0.2126f * std::abs(r) + 0.7152f * std::abs(g)) + 0.0722f * std::abs(b); }
 
+// Code e of block row `row`'s slice of the block at `words`.
 uint32_t code(const CompressedMatrix& m, const uint32_t* words, uint32_t row, uint32_t e) {
-  const uint32_t B = m.blockSize, inBlock = row % B;
-  return (words[3 + (inBlock * B + e) / 4] >> (8 * (e % 4))) & 0xffu;
+  const uint32_t B = m.blockSize;
+  return blockCode(words, (row % B) * B + e);
 }
 
 // float(1 / 255), the shader's constant (bits 0x3b808081).
@@ -120,11 +107,10 @@ constexpr float kInv255 = 1.0f / 255.0f;
 
 void rowSliceWeights(const CompressedMatrix& m, uint64_t block, uint32_t row, float* weight) {
   const uint32_t B = m.blockSize;
-  const uint32_t* words = m.blockData.data() + block * m.wordsPerBlock();
-  const glm::vec2 w0 = glm::unpackHalf2x16(words[0]), w1 = glm::unpackHalf2x16(words[1]),
-                  w2 = glm::unpackHalf2x16(words[2]);
+  const uint32_t* words = m.blockWords(block);
+  const BlockMap map = decodeBlockMap(words);
   // The shader's operations, one by one (no contraction on either side).
-  const float S = lum(w0.x, w0.y, w1.x), O = lum(w1.y, w2.x, w2.y);
+  const float S = lum(map.scale.r, map.scale.g, map.scale.b), O = lum(map.offset.r, map.offset.g, map.offset.b);
   const uint32_t firstColumn = m.blockColumn[block] * B;
   for (uint32_t e = 0; e < B; ++e) {
     if (firstColumn + e >= m.n) {
@@ -138,10 +124,8 @@ void rowSliceWeights(const CompressedMatrix& m, uint64_t block, uint32_t row, fl
 }
 
 glm::vec3 decodeEntryWithoutColumn(const CompressedMatrix& m, uint64_t block, uint32_t row, uint32_t e) {
-  const uint32_t* words = m.blockData.data() + block * m.wordsPerBlock();
-  const glm::vec2 w0 = glm::unpackHalf2x16(words[0]), w1 = glm::unpackHalf2x16(words[1]),
-                  w2 = glm::unpackHalf2x16(words[2]);
-  const glm::vec3 scale(w0.x, w0.y, w1.x), offset(w1.y, w2.x, w2.y);
+  const uint32_t* words = m.blockWords(block);
+  const auto [scale, offset] = decodeBlockMap(words);
   const float t = float(code(m, words, row, e)) * kInv255;
   const float u = t * t;
   const glm::vec3 chroma = blockRowChroma(words, m.blockSize, row % m.blockSize);
@@ -203,7 +187,8 @@ std::string checkRowAliasTables(const RowAliasTables& t, const CompressedMatrix&
   if (t.blockSize != m.blockSize)
     return "alias tables for blocks of " + std::to_string(t.blockSize) + ", the matrix has " +
            std::to_string(m.blockSize);
-  if (m.blockRowStart.size() != m.blockRows + 1ull || m.n == 0) return "alias tables for an inconsistent matrix";
+  if (m.n == 0) return "alias tables for a matrix without patches";
+  if (std::string problem = validate(m); !problem.empty()) return "alias tables for an inconsistent matrix (" + problem + ")";
   if (t.rowWeight.size() != t.n)
     return std::to_string(t.rowWeight.size()) + " alias-table row weights for " + std::to_string(t.n) + " rows";
   const uint64_t expected = aliasTableEntries(m);

@@ -1,6 +1,6 @@
 #pragma once
-// Alias tables (Vose 1991) for temporal radiosity (issue 5; ../shared/design/methods.md
-// section 4): each frame the GI samples a few entries of every row of the multi-bounce matrix
+// Alias tables (Vose 1991) for temporal radiosity (docs/radiosity.md, temporal radiosity):
+// each frame the GI samples a few entries of every row of the multi-bounce matrix
 // T instead of gathering all of them, with probability proportional to the entry.
 //
 // Which rows. bounce samples the rows of the block-compressed T (compression.h) itself, in two

@@ -1,25 +1,10 @@
 #pragma once
-// Block compression of a transport matrix (patches are already in Morton order of their
-// centres - buildPatches() sorts them - so nearby patches share blocks).
-//
-// Format (read as-is by shaders/gi_gather.comp): the matrix is cut into B x B blocks
-// (B = 8 or 16; the last block row/column padded with zeros). Blocks whose entries are all
-// zero are not stored. Per block row r: blocks blockRowStart[r] .. blockRowStart[r+1]-1, each
-// with its block column blockColumn[k] and wordsPerBlock() uint32 words in blockData:
-//   word 0: packHalf2x16(scale.r, scale.g)    word 1: packHalf2x16(scale.b, offset.r)
-//   word 2: packHalf2x16(offset.g, offset.b)
-//   words 3..: B*B uint8 codes q, row-major (row i of the block starts at word 3 + i*B/4),
-//              4 per word, least significant byte first
-//   then B/4 words: one chroma byte per block row i (4 per word, least significant first):
-//              low nibble r, high nibble b, each a signed 4-bit n (chromaMultiplier)
-// Entry value, channel c, with t = q / 255:
-//   rowColour_c(i) * columnColour_c(j) * globalScale * (scale_c * t^2 + offset_c * t) * chroma_c(i)
-// with chroma(i) = (chromaMultiplier(r), 1, chromaMultiplier(b)) of the block's row i (a zero
-// byte: 1, 1, 1), and
-// one colour factor per receiver row i and per sender column j (3 floats each, stored
-// as rowColour / columnColour, 4 per patch with the 4th unused): the part of the matrix's colour
-// that follows its receiver or its sender (e.g. a receiver next to the red wall sees red
-// light from every sender) factored out before the blocks are fitted.
+// Block compression of a transport matrix into the format of block_format.h (its words:
+// shaders/shared.h; docs/bake-format.md). Patches are already in Morton order of their centres -
+// buildPatches() sorts them - so nearby patches share blocks.
+// The row and column colour factors carry the part of the matrix's colour that follows its
+// receiver or its sender (e.g. a receiver next to the red wall sees red light from every
+// sender), factored out before the blocks are fitted.
 // Codes encode the channel mean of an entry (square-root companding: fine steps for small
 // values); the per-block map per channel (t^2 and t terms: both vanish at q = 0, so a zero
 // entry - two patches that do not see each other - stays exactly zero) carries the block's
@@ -40,6 +25,7 @@
 
 #include <glm/glm.hpp>
 
+#include "engine/bake/block_format.h"
 #include "engine/bake/sparse.h"
 #include "engine/bake/transport.h"
 
@@ -47,19 +33,6 @@ namespace bounce::bake {
 
 enum class Compression { None, Block8, Block16 };
 
-// Chroma multiplier of a block row (see the format above): the nibble as a signed n in -8..7
-// gives 1 + n / 16 (0.5 .. 1.4375), exact in float, so the shaders compute the same floats
-// (shaders/gi_chroma.glsl). Steps of 2^(1/14), tried first, gave the same errors (the scene's
-// light, Cornell 1.1k / 4.2k, Sponza 5k: 0.64 / 0.40 / 0.80 %; these steps 0.64 / 0.40 / 0.82 %)
-// but cost the lavapipe gather an exp2 per row.
-constexpr float chromaMultiplier(uint32_t nibble) {
-  return 1.0f + float(int(nibble & 15u) - ((nibble & 15u) >= 8u ? 16 : 0)) / 16.0f;
-}
-// The words of one block in the GPU layout the gather reads (shaders/gi_gather.glsl): per block a
-// uvec4 header (3 words and a zero), the codes, a uvec4 of chroma bytes (zero padded).
-constexpr uint32_t gpuWordsPerBlock(uint32_t blockSize) { return 8 + blockSize * blockSize / 4; }
-// The chroma (r, 1, b) of row `row` (0..B-1) of a block's words.
-glm::vec3 blockRowChroma(const uint32_t* words, uint32_t blockSize, uint32_t row);
 std::string compressionName(Compression c);          // "none", "block8", "block16"
 Compression parseCompression(const std::string& s);  // throws bounce::Error naming s
 
@@ -75,27 +48,6 @@ enum class FirstBounce { Auto, Separate, InMatrix };
 std::string firstBounceName(FirstBounce f);          // "auto", "separate", "in-matrix"
 FirstBounce parseFirstBounce(const std::string& s);  // throws bounce::Error naming s
 constexpr double kFirstBounceShare = 0.25;
-
-struct CompressedMatrix {
-  uint32_t n = 0;          // patches
-  bool firstBounceSeparate = false;  // the blocks encode T - F (see FirstBounce)
-  uint32_t blockSize = 16; // B
-  uint32_t blockRows = 0;  // ceil(n / B), also the block columns
-  float globalScale = 1;
-  std::vector<uint32_t> blockRowStart;  // blockRows + 1
-  std::vector<uint32_t> blockColumn;    // one per stored block
-  std::vector<uint32_t> blockData;      // wordsPerBlock() per stored block
-  std::vector<float> rowColour;         // 4 per patch (rgb, 0)
-  std::vector<float> columnColour;      // 4 per patch (rgb, 0)
-
-  uint32_t wordsPerBlock() const { return 3 + blockSize * blockSize / 4 + blockSize / 4; }
-  uint32_t chromaWord() const { return 3 + blockSize * blockSize / 4; }  // a block's first chroma word
-  uint64_t blockCount() const { return blockColumn.size(); }
-  uint64_t bytes() const {
-    return 4 * (uint64_t(blockRowStart.size()) + blockColumn.size() + blockData.size() + rowColour.size() +
-                columnColour.size());
-  }
-};
 
 // Exact row sums: after its blocks are encoded, each row's colour factor is rescaled so that
 // its decoded sum is its exact sum, per channel. A uniform input (a furnace) is then exact

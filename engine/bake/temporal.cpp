@@ -4,8 +4,6 @@
 #include <cmath>
 #include <random>
 
-#include <glm/gtc/packing.hpp>
-
 #include "engine/error.h"
 
 namespace bounce::bake {
@@ -157,9 +155,7 @@ CompressedMatrix syntheticBlockMatrix(uint32_t n, uint32_t blockSize, uint32_t b
           s[k] = 50.0f + 400.0f * unit(rng);
           o[k] = -5.0f + 20.0f * unit(rng);
         }
-        m.blockData[at] = glm::packHalf2x16({s[0], s[1]});
-        m.blockData[at + 1] = glm::packHalf2x16({s[2], o[0]});
-        m.blockData[at + 2] = glm::packHalf2x16({o[1], o[2]});
+        encodeBlockMap({glm::vec3(s[0], s[1], s[2]), glm::vec3(o[0], o[1], o[2])}, &m.blockData[at]);
         for (uint32_t i = 0; i < blockSize; ++i)
           for (uint32_t j = 0; j < blockSize; ++j) {
             const uint32_t row = r * blockSize + i, e = i * blockSize + j;
@@ -167,7 +163,7 @@ CompressedMatrix syntheticBlockMatrix(uint32_t n, uint32_t blockSize, uint32_t b
             const float v = unit(rng);
             uint32_t q = v < 0.2f ? 0u : uint32_t(255.0f * std::pow(unit(rng), 3.0f));
             if (row >= n || zero[row]) q = 0;
-            m.blockData[at + 3 + e / 4] |= q << (8 * (e % 4));
+            m.blockData[at + BOUNCE_BLOCK_CODE_WORD + e / 4] |= q << (8 * (e % 4));
           }
       }
     }

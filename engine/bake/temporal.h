@@ -1,5 +1,5 @@
 #pragma once
-// Temporal radiosity (issue 5; ../shared/design/methods.md section 4): the CPU reference of
+// Temporal radiosity (docs/radiosity.md, temporal radiosity): the CPU reference of
 // the "gi temporal" pass (passes/radiosity.h, shaders/gi_temporal*.comp), which estimates the
 // compressed gather H = T B0 from Q samples per patch per frame (alias_table.h) and carries
 // the estimate across frames.
