@@ -1,7 +1,6 @@
 // Form factors by ray casting (engine/bake/form_factors.h) on scenes and patch sets built here by
 // hand (independent of buildPatches): a closed cube, analytic face-to-face values, reciprocity,
-// determinism, scale invariance, occluders (one-sided, double-sided, alpha-masked), bad options,
-// and the speed on Sponza.
+// determinism, scale invariance, bad options, progress, and the speed on Sponza.
 #include "engine/bake/form_factors.h"
 
 #include <gtest/gtest.h>
@@ -15,151 +14,11 @@
 #include <vector>
 
 #include "engine/error.h"
+#include "tests/gi/form_factor_test.h"
 #include "tests/support/vulkan_test.h"
 
 using namespace bounce;
 using namespace bounce::bake;
-
-namespace {
-
-// A scene and patch set assembled from quad grids; one patch per grid cell (two triangles).
-struct Builder {
-  scene::Scene scene;
-  PatchSet patches;
-
-  Builder() {
-    scene.materials.push_back(scene::Material{.name = "opaque"});
-  }
-
-  uint32_t addMaterial(const scene::Material& m) {
-    scene.materials.push_back(m);
-    return uint32_t(scene.materials.size() - 1);
-  }
-
-  // n x n cells over o + a U + b V (a, b in [0,1]); front side along cross(U, V), or the other
-  // way when flip. Vertex coordinates are o + U (i/n) + V (j/n) with U and V along axes and
-  // non-negative, so faces that meet compute bit-identical edge vertices (a watertight mesh).
-  // cellPatches: one patch per cell; otherwise the whole grid is one patch.
-  void quadGrid(glm::vec3 o, glm::vec3 U, glm::vec3 V, int n, bool flip, uint32_t material = 0,
-                bool cellPatches = true, glm::vec2 uvScale = {1, 1}) {
-    uint32_t base = uint32_t(scene.vertices.size());
-    glm::vec3 normal = glm::normalize(glm::cross(U, V)) * (flip ? -1.0f : 1.0f);
-    for (int j = 0; j <= n; ++j)
-      for (int i = 0; i <= n; ++i) {
-        float a = float(i) / float(n), b = float(j) / float(n);
-        scene.vertices.push_back({o + U * a + V * b, normal, glm::vec2(a, b) * uvScale});
-      }
-    scene::Primitive prim;
-    prim.firstIndex = uint32_t(scene.indices.size());
-    prim.material = material;
-    prim.name = "grid" + std::to_string(scene.primitives.size());
-    uint32_t gridPatch = uint32_t(patches.patches.size());
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        uint32_t v00 = base + j * (n + 1) + i, v10 = v00 + 1, v01 = v00 + (n + 1), v11 = v01 + 1;
-        uint32_t tri[2][3] = {{v00, v10, v11}, {v00, v11, v01}};
-        if (cellPatches || (i == 0 && j == 0)) {
-          Patch p;
-          p.firstTriangle = uint32_t(patches.triangles.size());
-          p.material = material;
-          patches.patches.push_back(p);
-        }
-        uint32_t patch = cellPatches ? uint32_t(patches.patches.size() - 1) : gridPatch;
-        for (auto& t : tri) {
-          if (flip) std::swap(t[1], t[2]);
-          uint32_t index = uint32_t(scene.indices.size() / 3);
-          scene.indices.insert(scene.indices.end(), {t[0], t[1], t[2]});
-          patches.triangles.push_back(index);
-          patches.trianglePatch.push_back(patch);
-          patches.patches[patch].triangleCount++;
-        }
-      }
-    prim.indexCount = uint32_t(scene.indices.size()) - prim.firstIndex;
-    scene.primitives.push_back(prim);
-  }
-
-  // Area, centre, normal and albedo from the triangles; the patch size from the mean area.
-  void finish() {
-    double total = 0;
-    for (Patch& p : patches.patches) {
-      double area = 0;
-      glm::dvec3 centre(0), normal(0);
-      for (uint32_t k = 0; k < p.triangleCount; ++k) {
-        const uint32_t* t = &scene.indices[3 * size_t(patches.triangles[p.firstTriangle + k])];
-        glm::dvec3 a = scene.vertices[t[0]].position, b = scene.vertices[t[1]].position,
-                   c = scene.vertices[t[2]].position;
-        glm::dvec3 cr = glm::cross(b - a, c - a);
-        double ta = 0.5 * glm::length(cr);
-        area += ta;
-        centre += ta * (a + b + c) / 3.0;
-        normal += 0.5 * cr;
-      }
-      p.area = float(area);
-      p.centre = glm::vec3(centre / area);
-      p.normal = glm::vec3(glm::normalize(normal));
-      p.albedo = glm::vec3(0.5f);
-      total += area;
-    }
-    patches.patchSize = float(std::sqrt(total / double(patches.patches.size())));
-    for (const scene::Vertex& v : scene.vertices) scene.bounds.extend(v.position);
-  }
-};
-
-// The inside of the cube [0,s]^3, each face cut into n x n patches, normals pointing in.
-// Patch order: faces -x, +x, -y, +y, -z, +z, n*n each.
-Builder insideCube(int n, float s = 1) {
-  Builder b;
-  glm::vec3 X(s, 0, 0), Y(0, s, 0), Z(0, 0, s), O(0);
-  b.quadGrid(O, Y, Z, n, false);  // x = 0, normal +x (Y x Z = +X)
-  b.quadGrid(X, Y, Z, n, true);   // x = s, normal -x
-  b.quadGrid(O, Z, X, n, false);  // y = 0, normal +y
-  b.quadGrid(Y, Z, X, n, true);   // y = s, normal -y
-  b.quadGrid(O, X, Y, n, false);  // z = 0, normal +z
-  b.quadGrid(Z, X, Y, n, true);   // z = s, normal -z
-  b.finish();
-  return b;
-}
-
-float at(const SparseMatrix& F, uint32_t i, uint32_t j) {
-  for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k)
-    if (F.column[k] == j) return F.value[k];
-  return 0;
-}
-
-void expectWellFormed(const SparseMatrix& F, uint32_t n) {
-  ASSERT_EQ(F.rows, n);
-  ASSERT_EQ(F.cols, n);
-  ASSERT_EQ(F.rowStart.size(), size_t(n) + 1);
-  ASSERT_EQ(F.rowStart.back(), F.value.size());
-  ASSERT_EQ(F.column.size(), F.value.size());
-  for (uint32_t i = 0; i < n; ++i)
-    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) {
-      ASSERT_LT(F.column[k], n);
-      if (k > F.rowStart[i]) {
-        ASSERT_GT(F.column[k], F.column[k - 1]) << "row " << i;
-      }
-      ASSERT_TRUE(std::isfinite(F.value[k]));
-      ASSERT_GT(F.value[k], 0.0f);
-      ASSERT_LE(F.value[k], 1.0f);
-    }
-}
-
-FormFactorOptions withRays(uint32_t rays, uint32_t seed = 1, unsigned jobs = 0) {
-  FormFactorOptions o;
-  o.raysPerPatch = rays;
-  o.seed = seed;
-  o.jobs = jobs;
-  return o;
-}
-
-// Howell's catalogue (C-11 and C-14) for unit squares: parallel, directly opposed at distance 1;
-// perpendicular with a common edge.
-constexpr double kOpposite = 0.19982, kAdjacent = 0.20004;
-
-// 4 sigma of a binomial estimate of p from R rays (stratification only makes the error smaller).
-double fourSigma(double p, uint32_t R) { return 4 * std::sqrt(p * (1 - p) / R); }
-
-}  // namespace
 
 TEST(FormFactors, ClosedCubeRowSumsAreOne) {
   Builder b = insideCube(4);
@@ -356,110 +215,6 @@ TEST(FormFactors, OpenQuadSeesNothing) {
   EXPECT_EQ(st.reciprocityError, 0.0);
 }
 
-namespace {
-
-// Patch 0: the unit square at z = 0 facing +z; patch 1: the unit square at z = 1 facing -z;
-// then whatever the caller adds (patch 2 onwards).
-Builder facingSquares() {
-  Builder b;
-  b.quadGrid({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 1, false);
-  b.quadGrid({0, 0, 1}, {1, 0, 0}, {0, 1, 0}, 1, true);
-  return b;
-}
-
-}  // namespace
-
-TEST(FormFactors, OneSidedOccluderBlocksFromBehind) {
-  const uint32_t R = 1u << 14;
-  Builder open = facingSquares();
-  open.finish();
-  SparseMatrix F0 = computeFormFactors(open.scene, open.patches, withRays(R));
-  EXPECT_NEAR(at(F0, 0, 1), kOpposite, fourSigma(kOpposite, R));
-  EXPECT_NEAR(at(F0, 1, 0), kOpposite, fourSigma(kOpposite, R));
-
-  // A 3 x 3 square at z = 0.5 between them, one-sided, its front towards +z: patch 0's rays meet
-  // its back and are absorbed; patch 1 sees its front.
-  Builder back = facingSquares();
-  back.quadGrid({-1, -1, 0.5f}, {3, 0, 0}, {0, 3, 0}, 1, false);
-  back.finish();
-  SparseMatrix F = computeFormFactors(back.scene, back.patches, withRays(R));
-  EXPECT_EQ(at(F, 0, 1), 0.0f);
-  EXPECT_EQ(at(F, 0, 2), 0.0f);
-  EXPECT_EQ(F.rowSum(0), 0.0);
-  EXPECT_EQ(at(F, 1, 0), 0.0f);
-  EXPECT_GT(at(F, 1, 2), 0.8f);  // a 3 x 3 square at distance 0.5 fills most of the hemisphere
-
-  // Double-sided, the same square counts for both.
-  Builder both = facingSquares();
-  scene::Material two;
-  two.doubleSided = true;
-  both.quadGrid({-1, -1, 0.5f}, {3, 0, 0}, {0, 3, 0}, 1, false, both.addMaterial(two));
-  both.finish();
-  SparseMatrix G = computeFormFactors(both.scene, both.patches, withRays(R));
-  EXPECT_EQ(at(G, 0, 1), 0.0f);
-  EXPECT_GT(at(G, 0, 2), 0.8f);
-  EXPECT_NEAR(at(G, 0, 2), at(G, 1, 2), fourSigma(0.85, R) * 1.5);
-}
-
-TEST(FormFactors, AlphaMaskedOccluder) {
-  const uint32_t R = 1u << 14;
-  Builder open = facingSquares();
-  open.finish();
-  SparseMatrix F0 = computeFormFactors(open.scene, open.patches, withRays(R));
-
-  // Fully transparent (alpha factor 0.2 < cutoff 0.5): rays pass as if it were not there (the
-  // same patch size keeps the other rays identical). Its own rays still leave it.
-  Builder clear = facingSquares();
-  scene::Material glass;
-  glass.alphaMode = scene::AlphaMode::Mask;
-  glass.baseColorFactor = {1, 1, 1, 0.2f};
-  glass.doubleSided = true;
-  clear.quadGrid({-1, -1, 0.5f}, {3, 0, 0}, {0, 3, 0}, 1, false, clear.addMaterial(glass));
-  clear.finish();
-  clear.patches.patchSize = open.patches.patchSize;
-  SparseMatrix F = computeFormFactors(clear.scene, clear.patches, withRays(R));
-  EXPECT_EQ(at(F, 0, 1), at(F0, 0, 1));
-  EXPECT_EQ(at(F, 1, 0), at(F0, 1, 0));
-  EXPECT_EQ(F.rowSum(0), F0.rowSum(0));
-  EXPECT_EQ(at(F, 0, 2), 0.0f);
-  EXPECT_EQ(at(F, 1, 2), 0.0f);
-  // With alpha 0.6 >= 0.5 the same square is opaque.
-  clear.scene.materials.back().baseColorFactor.a = 0.6f;
-  SparseMatrix G = computeFormFactors(clear.scene, clear.patches, withRays(R));
-  EXPECT_EQ(at(G, 0, 1), 0.0f);
-  EXPECT_GT(at(G, 0, 2), 0.8f);
-
-  // A texture whose left half (u < 0.5) is transparent: the same as an opaque half square.
-  Builder half = facingSquares();
-  scene::Texture tex;
-  tex.name = "half";
-  tex.width = 2;
-  tex.height = 1;
-  tex.rgba8 = {255, 255, 255, 0, 255, 255, 255, 255};
-  half.scene.textures.push_back(tex);
-  scene::Material cut;
-  cut.alphaMode = scene::AlphaMode::Mask;
-  cut.baseColorTexture = 0;
-  cut.doubleSided = true;
-  half.quadGrid({0, 0, 0.5f}, {1, 0, 0}, {0, 1, 0}, 1, false, half.addMaterial(cut));
-  half.finish();
-  SparseMatrix H = computeFormFactors(half.scene, half.patches, withRays(R));
-
-  Builder solid = facingSquares();
-  scene::Material two;
-  two.doubleSided = true;
-  solid.quadGrid({0.5f, 0, 0.5f}, {0.5f, 0, 0}, {0, 1, 0}, 1, false, solid.addMaterial(two));
-  solid.finish();
-  SparseMatrix S = computeFormFactors(solid.scene, solid.patches, withRays(R));
-  std::cout << "half-masked: F01 " << at(H, 0, 1) << " F02 " << at(H, 0, 2) << "; opaque half: F01 "
-            << at(S, 0, 1) << " F02 " << at(S, 0, 2) << "; open F01 " << at(F0, 0, 1) << "\n";
-  EXPECT_GT(at(H, 0, 2), 0.1f);
-  EXPECT_LT(at(H, 0, 1), at(F0, 0, 1) - 0.05f);
-  EXPECT_GT(at(H, 0, 1), 0.02f);
-  EXPECT_NEAR(at(H, 0, 1), at(S, 0, 1), 4.0 / R);
-  EXPECT_NEAR(at(H, 0, 2), at(S, 0, 2), 4.0 / R);
-}
-
 TEST(FormFactors, BadOptionsThrow) {
   Builder b = insideCube(1);
   auto expectError = [&](const PatchSet& ps, const FormFactorOptions& o, const std::string& fragment) {
@@ -613,3 +368,4 @@ TEST(FormFactors, SponzaSpeed) {
   EXPECT_EQ(one.column, two.column);
   EXPECT_EQ(one.value, two.value);
 }
+
