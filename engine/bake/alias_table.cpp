@@ -188,7 +188,8 @@ std::string checkRowAliasTables(const RowAliasTables& t, const CompressedMatrix&
     return "alias tables for blocks of " + std::to_string(t.blockSize) + ", the matrix has " +
            std::to_string(m.blockSize);
   if (m.n == 0) return "alias tables for a matrix without patches";
-  if (std::string problem = validate(m); !problem.empty()) return "alias tables for an inconsistent matrix (" + problem + ")";
+  if (std::string problem = validate(m); !problem.empty())
+    return "alias tables for an inconsistent matrix (" + problem + ")";
   if (t.rowWeight.size() != t.n)
     return std::to_string(t.rowWeight.size()) + " alias-table row weights for " + std::to_string(t.n) + " rows";
   const uint64_t expected = aliasTableEntries(m);

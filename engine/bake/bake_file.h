@@ -27,7 +27,8 @@
 //   84  u32     BakeParams::firstBounce (0 auto, 1 separate, 2 in the matrix; version 9), plus
 //               kSenderSamplesBit where BakeParams::senderSamples (version 11)
 // Payload: every array is a u64 element count followed by its elements; the order is that
-// of the Bake's fields (see bake_file.cpp, writePayload()).
+// of the Bake's fields (see bake_file_write.cpp, writePayload()). docs/bake-format.md describes the
+// format and its versions.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>

@@ -149,7 +149,7 @@ std::string checkSenderSamples(const Bake& b) {
     return "sender-sample form factors are " + std::to_string(Fs.rows) + "x" + std::to_string(Fs.cols) + " for " +
            std::to_string(n) + " patches of " + std::to_string(S) + " samples";
   if (Fs.value.size() != Fs.column.size()) return "sender-sample values and columns differ in number";
-  if (std::string e = checkOffsets(Fs.rowStart, uint64_t(n) + 1, Fs.column.size(), "sender-sample rowStart"); !e.empty())
+  if (std::string e = checkOffsets(Fs.rowStart, n + 1, Fs.column.size(), "sender-sample rowStart"); !e.empty())
     return e;
   const SparseMatrix& F = b.formFactors;
   if (F.rowStart.size() != n + 1 || F.column.size() != F.value.size() || F.rowStart.back() != F.column.size())
@@ -191,8 +191,8 @@ std::string checkVertexGather(const Bake& b) {
       // Counts of rays: the GPU stores them in 8 bits.
       const float count = G.value[k] * R;
       if (!(finite(G.value[k]) && count >= 0.5f && count <= R + 0.5f && std::abs(count - std::round(count)) < 1e-3f))
-        return "vertex-gather row " + std::to_string(r) + " has value " + floatText(G.value[k]) + ", not a ray count / " +
-               std::to_string(b.params.vertexGather.rays);
+        return "vertex-gather row " + std::to_string(r) + " has value " + floatText(G.value[k]) +
+               ", not a ray count / " + std::to_string(b.params.vertexGather.rays);
     }
   return "";
 }

@@ -314,12 +314,16 @@ Header parseHeader(const uint8_t* header, const BakeParams& asked) {
       (made.vertexGather.rays < kMinVertexGatherRays || made.vertexGather.rays > kMaxVertexGatherRays))
     throw CorruptFile("vertex-gather rays " + std::to_string(made.vertexGather.rays));
   made.vertexGather.seed = made.formFactors.seed;
-  made.compression = compression == 0 ? Compression::None : compression == 1 ? Compression::Block8 : Compression::Block16;
+  made.compression = compression == 0   ? Compression::None
+                     : compression == 1 ? Compression::Block8
+                                        : Compression::Block16;
   made.dropBudget = loadLittle<float>(header + 80);
   if (!validDropBudget(made.dropBudget))
     throw CorruptFile("drop budget " + floatText(made.dropBudget));
-  const uint32_t firstBounceWord = loadLittle<uint32_t>(header + 84), firstBounce = firstBounceWord & ~kSenderSamplesBit;
-  if (firstBounce > uint32_t(FirstBounce::InMatrix)) throw CorruptFile("first-bounce code " + std::to_string(firstBounceWord));
+  const uint32_t firstBounceWord = loadLittle<uint32_t>(header + 84);
+  const uint32_t firstBounce = firstBounceWord & ~kSenderSamplesBit;
+  if (firstBounce > uint32_t(FirstBounce::InMatrix))
+    throw CorruptFile("first-bounce code " + std::to_string(firstBounceWord));
   made.firstBounce = FirstBounce(firstBounce);
   made.senderSamples = (firstBounceWord & kSenderSamplesBit) != 0;
   h.payloadBytes = loadLittle<uint64_t>(header + 64);

@@ -98,7 +98,8 @@ std::vector<uint32_t> gpuBlockWords(const CompressedMatrix& m) {
     uint32_t* gpu = out.data() + k * gpuWords;
     std::copy_n(stored, BOUNCE_BLOCK_HEADER_WORDS, gpu);
     std::copy_n(stored + BOUNCE_BLOCK_CODE_WORD, BOUNCE_BLOCK_CODE_WORDS(B), gpu + BOUNCE_GPU_BLOCK_CODE_WORD);
-    std::copy_n(stored + BOUNCE_BLOCK_CHROMA_WORD(B), BOUNCE_BLOCK_CHROMA_WORDS(B), gpu + BOUNCE_GPU_BLOCK_CHROMA_WORD(B));
+    std::copy_n(stored + BOUNCE_BLOCK_CHROMA_WORD(B), BOUNCE_BLOCK_CHROMA_WORDS(B),
+                gpu + BOUNCE_GPU_BLOCK_CHROMA_WORD(B));
   }
   return out;
 }

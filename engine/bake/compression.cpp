@@ -191,8 +191,9 @@ float globalScaleFor(const DenseRGB& m, const CompressedMatrix& out, float scale
   for (uint32_t i = 0; i < n; ++i)
     for (uint32_t j = 0; j < n; ++j)
       for (int c = 0; c < 3; ++c)
-        largestNormalised = std::max(largestNormalised, float(std::max(m.channel[c][size_t(i) * n + j], 0.0f) /
-                                                              (out.rowColour[size_t(i) * 4 + c] * out.columnColour[size_t(j) * 4 + c])));
+        largestNormalised = std::max(
+            largestNormalised, float(std::max(m.channel[c][size_t(i) * n + j], 0.0f) /
+                                     (out.rowColour[size_t(i) * 4 + c] * out.columnColour[size_t(j) * 4 + c])));
   const float largest = std::max(largestNormalised, std::isfinite(scaleFloor) ? scaleFloor : 0.0f);
   return largest > 0 ? largest / kScaleTop : 1.0f;
 }
@@ -309,9 +310,10 @@ bool blockEntries(const DenseRGB& m, const CompressedMatrix& out, uint32_t br, u
     for (uint32_t i = 0; i < b; ++i)
       for (uint32_t j = 0; j < b; ++j) {
         const uint32_t row = br * b + i, col = bc * b + j;
-        const float x = row < n && col < n ? std::max(m.channel[c][size_t(row) * n + col], 0.0f) /
-                                                 (out.rowColour[size_t(row) * 4 + c] * out.columnColour[size_t(col) * 4 + c])
-                                           : 0.0f;
+        const float x = row < n && col < n
+                            ? std::max(m.channel[c][size_t(row) * n + col], 0.0f) /
+                                  (out.rowColour[size_t(row) * 4 + c] * out.columnColour[size_t(col) * 4 + c])
+                            : 0.0f;
         v[(c * b + i) * b + j] = x;
         any = any || x > 0;
       }

@@ -98,7 +98,9 @@ inline uint64_t firstBounceBytes(const CompressedMatrix& m, const SparseMatrix& 
   return m.firstBounceSeparate ? 8 * F.nonZeros() + 4 * uint64_t(F.rowStart.size()) : 0;
 }
 // What the matrix costs in all: its blocks and tables, and F's entries where it needs them.
-inline uint64_t storedBytes(const CompressedMatrix& m, const SparseMatrix& F) { return m.bytes() + firstBounceBytes(m, F); }
+inline uint64_t storedBytes(const CompressedMatrix& m, const SparseMatrix& F) {
+  return m.bytes() + firstBounceBytes(m, F);
+}
 // Whether `mode` separates the first bounce of the K-bounce matrix T from F (Auto: see
 // FirstBounce; the block count is that of T's non-zero blocks of size blockSize).
 bool separatesFirstBounce(FirstBounce mode, int bounces, const SparseMatrix& F, const DenseRGB& T, uint32_t blockSize);

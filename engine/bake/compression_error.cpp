@@ -18,7 +18,8 @@ CompressionError measureCompressionError(const CompressedMatrix& compressed, con
                 " x " + std::to_string(exact.n) + " one");
   std::vector<CompressionError> parts;
   for (const auto& x : inputs)
-    parts.push_back(compareLight(F ? multiplyTransport(compressed, *F, x) : multiply(compressed, x), multiply(exact, x)));
+    parts.push_back(
+        compareLight(F ? multiplyTransport(compressed, *F, x) : multiply(compressed, x), multiply(exact, x)));
   return mergeCompressionErrors(parts);
 }
 

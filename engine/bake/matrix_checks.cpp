@@ -28,7 +28,8 @@ void checkFormFactorsFit(const SparseMatrix& F, uint32_t n, const char* what) {
     throw Error(std::string(what) + ": form factors of " + std::to_string(F.rows) + " rows for " + std::to_string(n) +
                 " patches, or inconsistent rows");
   for (uint32_t c : F.column)
-    if (c >= n) throw Error(std::string(what) + ": a form factor in column " + std::to_string(c) + " of " + std::to_string(n));
+    if (c >= n)
+      throw Error(std::string(what) + ": a form factor in column " + std::to_string(c) + " of " + std::to_string(n));
 }
 
 void checkCompressed(const CompressedMatrix& m, const char* what) {

@@ -98,7 +98,8 @@ struct TextureUse {
 
 // Pyramids per (texture, alpha-weighted) pair, to the coarsest level a triangle needs, and each
 // triangle's use of them.
-std::vector<TexturePyramid> texturePyramids(const PatchMesh& mesh, const SrgbTable& srgb, std::vector<TextureUse>& use) {
+std::vector<TexturePyramid> texturePyramids(const PatchMesh& mesh, const SrgbTable& srgb,
+                                             std::vector<TextureUse>& use) {
   const scene::Scene& scene = mesh.scene;
   const size_t nt = mesh.triangles();
   std::vector<TexturePyramid> pyramids(2 * scene.textures.size());

@@ -133,8 +133,9 @@ class Merging {
       glm::dvec3 c = sums_[p].centre / sums_[p].area;
       uint64_t cell = 0;
       for (int axis = 0; axis < 3; ++axis)
-        cell = (cell << 21) | uint64_t(std::clamp(std::floor((c[axis] - double(mesh_.bounds.min[axis])) * mesh_.invSize),
-                                                  0.0, double((1 << 21) - 1)));
+        cell = (cell << 21) |
+               uint64_t(std::clamp(std::floor((c[axis] - double(mesh_.bounds.min[axis])) * mesh_.invSize), 0.0,
+                                   double((1 << 21) - 1)));
       clutter.push_back({cell, mesh_.areaKey(sums_[p].area), p});
     }
     std::sort(clutter.begin(), clutter.end(), [](const Clutter& x, const Clutter& y) {

@@ -112,7 +112,8 @@ VertexPatchWeights weightsOf(const PatchMesh& mesh, const PatchSet& set, const P
   });
   double total = 0;
   for (size_t k = 0; k < keep; ++k) total += candidates[k].first;
-  for (size_t k = 0; k < keep; ++k) out.patch[k] = candidates[k].second, out.weight[k] = float(candidates[k].first / total);
+  for (size_t k = 0; k < keep; ++k)
+    out.patch[k] = candidates[k].second, out.weight[k] = float(candidates[k].first / total);
   return out;
 }
 

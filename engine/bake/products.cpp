@@ -35,7 +35,8 @@ std::vector<glm::dvec3> multiply(const SparseMatrix& F, const std::vector<glm::v
                 " x " + std::to_string(F.cols) + " form factors");
   std::vector<glm::dvec3> y(F.rows, glm::dvec3(0.0));
   for (uint32_t i = 0; i < F.rows; ++i)
-    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) y[i] += double(F.value[k]) * glm::dvec3(x[F.column[k]]);
+    for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k)
+      y[i] += double(F.value[k]) * glm::dvec3(x[F.column[k]]);
   return y;
 }
 

@@ -30,7 +30,8 @@ TemporalControl temporalControl(float previousAccumulated, float change, float b
   TemporalControl c;
   c.change = change;
   if (history) {
-    c.blend = std::max(std::max(1.0f / (previousAccumulated + 1.0f), std::min(1.0f, kChangeGain * change)), 1.0f - blend);
+    c.blend = std::max(std::max(1.0f / (previousAccumulated + 1.0f), std::min(1.0f, kChangeGain * change)),
+                       1.0f - blend);
   }
   c.accumulated = 1.0f / c.blend;
   return c;

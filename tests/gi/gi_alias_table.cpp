@@ -166,7 +166,8 @@ TEST(GiAliasTable, SeventyThousandPatches) {
   const uint32_t row = 69999, r = row / 16, first = m.blockRowStart[r], K = m.blockRowStart[r + 1] - first;
   for (uint32_t s = 0; s < 100; ++s) {
     const uint32_t slot = bake::sampleAlias(t.entries.data() + bake::aliasTableStart(m, row), K,
-                                            bake::temporalRandom(1, row, 0, 2 * s), bake::temporalRandom(1, row, 0, 2 * s + 1));
+                                            bake::temporalRandom(1, row, 0, 2 * s),
+                                            bake::temporalRandom(1, row, 0, 2 * s + 1));
     ASSERT_LT(slot, K);
     EXPECT_GT(m.blockColumn[first + slot] * 16, 65535u);
   }

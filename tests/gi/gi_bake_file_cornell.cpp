@@ -61,7 +61,8 @@ TEST_F(CornellBakeTest, BakeWriteReadAndRenderMeshAgree) {
   const scene::Scene again = renderSceneFor(source, *r.bake);
   ASSERT_EQ(again.vertices.size(), render.vertices.size());
   EXPECT_EQ(again.indices, render.indices);
-  for (size_t v = 0; v < render.vertices.size(); ++v) ASSERT_EQ(again.vertices[v].position, render.vertices[v].position);
+  for (size_t v = 0; v < render.vertices.size(); ++v)
+    ASSERT_EQ(again.vertices[v].position, render.vertices[v].position);
 
   // A bake with another patch size does not fit this scene's render mesh.
   Bake other = *r.bake;

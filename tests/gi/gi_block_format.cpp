@@ -27,8 +27,8 @@ std::vector<CompressedMatrix> sampleMatrices() {
   DenseRGB tinted = randomDense(40, 5);
   for (uint32_t i = 0; i < 40; ++i)
     for (uint32_t j = 0; j < 40; ++j) tinted.channel[0][size_t(i) * 40 + j] *= 1.0f + 0.3f * float(i % 3);
-  return {compressMatrix(tinted, 8, 1), compressMatrix(randomDense(70, 6), 16, 1), syntheticBlockMatrix(100, 8, 1, 3, {}, 4),
-          syntheticBlockMatrix(150, 16, 2, 4, {7}, 2)};
+  return {compressMatrix(tinted, 8, 1), compressMatrix(randomDense(70, 6), 16, 1),
+          syntheticBlockMatrix(100, 8, 1, 3, {}, 4), syntheticBlockMatrix(150, 16, 2, 4, {7}, 2)};
 }
 
 }  // namespace
@@ -113,19 +113,23 @@ TEST(BlockFormat, ValidateNamesTheProblem) {
   EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockRows = 6; }), "6 block rows for 100 patches");
   EXPECT_EQ(problem([](CompressedMatrix& m) { m.globalScale = 0; }), "global scale 0");
   EXPECT_EQ(problem([](CompressedMatrix& m) { m.globalScale = NAN; }), "global scale nan");
-  EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockRowStart.pop_back(); }), "blockRowStart has 7 entries, expected 8");
+  EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockRowStart.pop_back(); }),
+            "blockRowStart has 7 entries, expected 8");
   EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockRowStart[0] = 1; }), "blockRowStart[0] is 1, not 0");
   EXPECT_EQ(problem([](CompressedMatrix& m) { std::swap(m.blockRowStart[1], m.blockRowStart[2]); }),
             "blockRowStart decreases at 2");
-  EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockRowStart.back() += 1; }), "blockRowStart ends at 20, the data has 19");
+  EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockRowStart.back() += 1; }),
+            "blockRowStart ends at 20, the data has 19");
   EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockColumn[3] = 7; }), "block 3 has column 7 of 7");
-  EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockData.pop_back(); }), "block data has 1348 words for 19 blocks of 71");
+  EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockData.pop_back(); }),
+            "block data has 1348 words for 19 blocks of 71");
   EXPECT_EQ(problem([](CompressedMatrix& m) { m.blockData[71 * 5 + 2] = 0x7c00u << 16; }),
             "block 5 has a non-finite scale or offset");
   EXPECT_EQ(problem([](CompressedMatrix& m) { m.rowColour.resize(4 * 99); }),
             "colour factors for 99 rows and 100 columns, not 100");
   EXPECT_EQ(problem([](CompressedMatrix& m) { m.columnColour[6] = -1; }), "a colour factor is negative or not finite");
-  EXPECT_EQ(problem([](CompressedMatrix& m) { m.rowColour[6] = INFINITY; }), "a colour factor is negative or not finite");
+  EXPECT_EQ(problem([](CompressedMatrix& m) { m.rowColour[6] = INFINITY; }),
+            "a colour factor is negative or not finite");
   CompressedMatrix bad = good;
   bad.blockData.pop_back();
   EXPECT_THROW(gpuBlockWords(bad), Error);

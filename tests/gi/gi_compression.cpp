@@ -47,7 +47,9 @@ TEST(Compression, HandBuiltBlocksDecodeAsDocumented) {
     return uint8_t((block * 97 + i * 8 + j * 3 + 1) & 0xff);
   };
   // Chroma byte of block row i: r index in the low nibble, b in the high one (signed 4 bits).
-  auto chromaOf = [](uint32_t block, uint32_t i) { return uint8_t(((i + 5 * block) & 15) | ((13 * i + block) & 15) << 4); };
+  auto chromaOf = [](uint32_t block, uint32_t i) {
+    return uint8_t(((i + 5 * block) & 15) | ((13 * i + block) & 15) << 4);
+  };
   // The documented multiplier of a nibble: 1 + n / 16 for the signed n.
   auto multiplier = [](uint32_t nibble) {
     const int n = nibble < 8 ? int(nibble) : int(nibble) - 16;
@@ -143,7 +145,8 @@ TEST(Compression, ChromaBytesFollowTheReceiversColour) {
   const CompressedMatrix plain = compressMatrix(randomDense(n, 3), B, 2);
   uint32_t plainTinted = 0;
   for (uint32_t k = 0; k < plain.blockCount(); ++k)
-    for (uint32_t i = 0; i < B; ++i) plainTinted += blockRowChroma(&plain.blockData[k * plain.wordsPerBlock()], B, i) != glm::vec3(1.0f);
+    for (uint32_t i = 0; i < B; ++i)
+      plainTinted += blockRowChroma(&plain.blockData[k * plain.wordsPerBlock()], B, i) != glm::vec3(1.0f);
   EXPECT_EQ(plainTinted, 0u);
 }
 

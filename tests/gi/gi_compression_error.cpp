@@ -67,7 +67,8 @@ TEST(Compression, EveryRowSumIsExact) {
       const std::vector<glm::dvec3> y = multiply(c, ones);
       for (uint32_t i = 0; i < T.n; ++i)
         for (int ch = 0; ch < 3; ++ch)
-          ASSERT_NEAR(y[i][ch], exact[i][ch], 2e-6 * exact[i][ch]) << "block" << b << " budget " << budget << " row " << i;
+          ASSERT_NEAR(y[i][ch], exact[i][ch], 2e-6 * exact[i][ch])
+              << "block" << b << " budget " << budget << " row " << i;
     }
 }
 
