@@ -1,6 +1,6 @@
-// The chroma bytes of the block-compressed matrix (engine/bake/compression.h): one per block
+// The chroma bytes of the block-compressed matrix (shared.h, docs/bake-format.md): one per block
 // row, low nibble r and high nibble b, each a signed 4-bit n.
-// The multiplier of signed nibble n: 1 + n / 16, exact in float, as compression.h's
+// The multiplier of signed nibble n: 1 + n / 16, exact in float, as engine/bake/block_format.h's
 // chromaMultiplier (a dynamically indexed constant array per block row cost the lavapipe
 // gather 40 %).
 float chromaMultiplier(uint nibble) {

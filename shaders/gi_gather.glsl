@@ -1,5 +1,5 @@
-// Body of the multi-bounce gather over the block-compressed transport matrix (format:
-// engine/bake/compression.h): H = T B0. gi_gather.comp reads x from a uniform buffer (up to
+// Body of the multi-bounce gather over the block-compressed transport matrix (the GPU block
+// layout: shared.h, docs/bake-format.md): H = T B0. gi_gather.comp reads x from a uniform buffer (up to
 // 4096 patches), gi_gather_wide.comp (BOUNCE_GATHER_X_TEXEL) through a uniform texel buffer
 // (on lavapipe both are vectorised gathers; a storage buffer would be a loop over the lanes).
 // A dispatch covers the block rows from first row counts.z on and sees the block data from
@@ -16,15 +16,14 @@
 #include "shared.h"
 #include "gi_chroma.glsl"
 
-const uint kGatherRows = 8u;  // passes/radiosity.cpp: kGatherRows (block sizes are multiples)
+const uint kGatherRows = 8u;  // passes/radiosity/matrix_gather.cpp: kGatherRows (block sizes are multiples)
 
 layout(local_size_x = 16) in;
 
 layout(set = 0, binding = 0, std430) readonly buffer RowStart { uint blockRowStart[]; };
 layout(set = 0, binding = 1, std430) readonly buffer Column { uint blockColumn[]; };
-// Per block on the GPU: its 3 header words and a zero, then the codes (B / 4 words per row), then
-// its B chroma bytes in one uvec4 (zero padded), so a block starts on 16 bytes and a 16-wide row
-// is one uvec4 (passes/radiosity.cpp lays it out).
+// Blocks in the GPU layout (BOUNCE_GPU_BLOCK_*: the header uvec4, the codes, the chroma uvec4),
+// so a block starts on 16 bytes and a 16-wide row is one uvec4 (bake::gpuBlockWords).
 layout(set = 0, binding = 2) uniform usamplerBuffer blockData;  // RGBA32UI
 // x = B0 * column colour factors (written by gi inject), padded to whole blocks.
 #ifdef BOUNCE_GATHER_X_TEXEL
@@ -49,7 +48,7 @@ void gatherRows(uint B) {
   uint sub = g % stride;
   uint firstRow = blockRow * B;
   if (firstRow >= push.counts.x) return;
-  uint quadsPerBlock = 2u + B * B / 16u;
+  uint quadsPerBlock = BOUNCE_GPU_BLOCK_WORDS(B) / 4u;
   vec3 sum[kGatherRows];
   for (uint r = 0u; r < kGatherRows; ++r) sum[r] = vec3(0);
   for (uint k = blockRowStart[blockRow]; k < blockRowStart[blockRow + 1u]; ++k) {
@@ -59,7 +58,10 @@ void gatherRows(uint B) {
     vec3 scale = vec3(w0, w1.x), offset = vec3(w1.y, w2);
     uint col0 = blockColumn[k] * B;
     uvec4 codes[kGatherRows];  // the uvec4 holding each row's codes (B = 8: two rows share one)
-    for (uint r = 0u; r < kGatherRows; ++r) codes[r] = texelFetch(blockData, int(base + 1u + (sub + r * stride) * B / 16u));
+    for (uint r = 0u; r < kGatherRows; ++r) {
+      uint word = BOUNCE_GPU_BLOCK_CODE_WORD + (sub + r * stride) * BOUNCE_BLOCK_ROW_CODE_WORDS(B);
+      codes[r] = texelFetch(blockData, int(base + word / 4u));
+    }
     vec3 accU[kGatherRows], accT[kGatherRows];  // sum u x and sum t x, u = t^2, t = q / 255
     for (uint r = 0u; r < kGatherRows; ++r) {
       accU[r] = vec3(0);
@@ -77,7 +79,7 @@ void gatherRows(uint B) {
         accT[r] += t.x * x0 + t.y * x1 + t.z * x2 + t.w * x3;
       }
     }
-    uvec4 chroma = texelFetch(blockData, int(base + 1u + B * B / 16u));
+    uvec4 chroma = texelFetch(blockData, int(base + BOUNCE_GPU_BLOCK_CHROMA_WORD(B) / 4u));
     for (uint r = 0u; r < kGatherRows; ++r) {
       uint inBlock = sub + r * stride;
       sum[r] += blockRowChroma(chroma[inBlock / 4u], inBlock) * (scale * accU[r] + offset * accT[r]);

@@ -54,7 +54,7 @@ void sampleRow(uint B) {
     uint key = hash(push.sampling.y ^ 0xa511e9b3u);
     key = hash(key ^ row);
     key = hash(key ^ (push.sampling.z * 0x9e3779b9u + 0x632be5abu));
-    uint wordsPerBlock = 8u + B * B / 4u, inBlock = row % B;  // the gather's GPU layout
+    uint wordsPerBlock = BOUNCE_GPU_BLOCK_WORDS(B), inBlock = row % B;  // the gather's GPU layout
     vec3 rc = rowColour[row].rgb;
     float g = push.params.x;
     const float inv255 = uintBitsToFloat(0x3b808081u);  // float(1 / 255), as in the CPU decode
@@ -74,9 +74,9 @@ void sampleRow(uint B) {
       // The weights w of the row's B entries (alias_table.h): codes and block map.
       precise float S = (0.2126 * abs(scale.x) + 0.7152 * abs(scale.y)) + 0.0722 * abs(scale.z);
       precise float O = (0.2126 * abs(offset.x) + 0.7152 * abs(offset.y)) + 0.0722 * abs(offset.z);
-      uint col0 = blockColumn[block] * B, codeWord = base + 4u + inBlock * (B / 4u);
+      uint col0 = blockColumn[block] * B, codeWord = base + BOUNCE_GPU_BLOCK_CODE_WORD + inBlock * BOUNCE_BLOCK_ROW_CODE_WORDS(B);
       uint codes[4];  // the row's B codes (B / 4 words)
-      for (uint k = 0u; k < B / 4u; ++k) codes[k] = blockData[codeWord + k];
+      for (uint k = 0u; k < BOUNCE_BLOCK_ROW_CODE_WORDS(B); ++k) codes[k] = blockData[codeWord + k];
       // Two passes without local arrays or breaks (lavapipe runs 8 rows per SIMD group; a
       // divergent early exit or a dynamically indexed array costs more than the arithmetic):
       // the total, then the first entry whose running sum passes the target.
@@ -118,7 +118,7 @@ void sampleRow(uint B) {
       precise float t = float(code) * inv255;
       precise float u = t * t;
       precise vec3 mapped = scale * u + offset * t;
-      vec3 chroma = blockRowChroma(blockData[base + 4u + B * B / 4u + inBlock / 4u], inBlock);
+      vec3 chroma = blockRowChroma(blockData[base + BOUNCE_GPU_BLOCK_CHROMA_WORD(B) + inBlock / 4u], inBlock);
       precise vec3 v = (rc * g) * (mapped * chroma);
       acc += (v / pickWeight) * y[col0 + pick].rgb;
     }

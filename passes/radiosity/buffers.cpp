@@ -24,17 +24,6 @@ vk::Buffer rowVectorBuffer(const vk::Context& ctx, uint32_t rows, bool& uniform,
   return zeroedBuffer(ctx, bytes, name, uniform ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : otherwise);
 }
 
-std::vector<uint32_t> gpuBlockWords(const bake::CompressedMatrix& m) {
-  const size_t W = m.wordsPerBlock(), gpuW = bake::gpuWordsPerBlock(m.blockSize), codes = m.blockSize * m.blockSize / 4;
-  std::vector<uint32_t> data(m.blockCount() * gpuW, 0);
-  for (size_t b = 0; b < m.blockCount(); ++b) {
-    std::copy_n(m.blockData.begin() + b * W, 3, data.begin() + b * gpuW);
-    std::copy_n(m.blockData.begin() + b * W + 3, codes, data.begin() + b * gpuW + 4);
-    std::copy_n(m.blockData.begin() + b * W + m.chromaWord(), m.blockSize / 4, data.begin() + b * gpuW + 4 + codes);
-  }
-  return data;
-}
-
 std::vector<glm::vec3> readVec3(const vk::Buffer& b, uint32_t n) {
   std::vector<glm::vec4> v(n);
   b.download(v.data(), VkDeviceSize(n) * sizeof(glm::vec4));

@@ -1,7 +1,6 @@
 #pragma once
 // What the radiosity GI nodes share to make and read their buffers and record their
-// dispatches: uploads into device-local storage buffers, per-patch vec4 vectors, the blocks'
-// GPU layout, one dispatch. (Their pipelines' bindings come from the shaders themselves:
+// dispatches: uploads into device-local storage buffers, per-patch vec4 vectors, one dispatch. (Their pipelines' bindings come from the shaders themselves:
 // vk::createComputePipeline reflects the SPIR-V.)
 #include <algorithm>
 #include <cstdint>
@@ -10,7 +9,6 @@
 
 #include <glm/glm.hpp>
 
-#include "engine/bake/compression.h"
 #include "engine/vk/pipeline.h"
 #include "engine/vk/resources.h"
 #include "shaders/shared.h"
@@ -43,11 +41,6 @@ vk::Buffer zeroedBuffer(const vk::Context& ctx, VkDeviceSize bytes, const char* 
 // `otherwise`, e.g. texel-buffer use). `uniform` says which.
 vk::Buffer rowVectorBuffer(const vk::Context& ctx, uint32_t rows, bool& uniform, const char* name,
                            VkBufferUsageFlags otherwise = 0);
-
-// The blocks of a compressed matrix in the layout the GPU reads (gi gather, gi temporal):
-// each block a uvec4 header (its 3 header words and a zero), the codes, its chroma words
-// padded to a uvec4 (docs/bake-format.md).
-std::vector<uint32_t> gpuBlockWords(const bake::CompressedMatrix& m);
 
 // The first n vec4 of a buffer, as vec3 (waits for nothing: call after the frame's fence).
 std::vector<glm::vec3> readVec3(const vk::Buffer& b, uint32_t n);

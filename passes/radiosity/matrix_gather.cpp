@@ -31,10 +31,9 @@ MatrixGather::MatrixGather(const vk::Context& ctx, const bake::Bake& bake, const
 
 void MatrixGather::createCompressed(const vk::Context& ctx, const bake::CompressedMatrix& m,
                                     const vk::BindingLimits& limits) {
-  if (m.n != n_ || m.blockRowStart.size() != m.blockRows + 1 || m.blockData.size() != m.blockCount() * m.wordsPerBlock())
-    throw Error("radiosity: the bake's compressed matrix does not match its patches");
-  if (m.rowColour.size() != size_t(n_) * 4 || m.columnColour.size() != size_t(n_) * 4)
-    throw Error("radiosity: the bake's compressed matrix lacks its colour factors");
+  if (const std::string problem = bake::validate(m); !problem.empty())
+    throw Error("radiosity: the bake's compressed matrix: " + problem);
+  if (m.n != n_) throw Error("radiosity: the bake's compressed matrix does not match its patches");
   blockSize_ = m.blockSize;
   if (blockSize_ == 0 || blockSize_ % kGatherRows != 0)
     throw Error("radiosity: block size " + std::to_string(blockSize_) + " of the compressed matrix is not a multiple of " +
@@ -42,7 +41,7 @@ void MatrixGather::createCompressed(const vk::Context& ctx, const bake::Compress
   globalScale_ = m.globalScale;
   blockRowStart_ = gi::uploadBuffer(ctx, m.blockRowStart, "gi matrix block rows");
   blockColumn_ = gi::uploadBuffer(ctx, m.blockColumn, "gi matrix block columns");
-  blockData_ = gi::uploadBuffer(ctx, gi::gpuBlockWords(m), "gi matrix blocks", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+  blockData_ = gi::uploadBuffer(ctx, bake::gpuBlockWords(m), "gi matrix blocks", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
   rowColour_ = gi::uploadBuffer(ctx, m.rowColour, "gi matrix row colours");
   // Padded like B0: the last block's padding columns read factor 0.
   inputRows_ = std::max(padded_, m.blockRows * m.blockSize);

@@ -18,16 +18,13 @@ TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMat
   bake::checkTemporalOptions(options);
   if (std::string problem = bake::checkRowAliasTables(tables, m); !problem.empty())
     throw Error("temporal GI: " + problem);
-  if (m.blockData.size() != m.blockCount() * m.wordsPerBlock() || m.rowColour.size() != size_t(m.n) * 4 ||
-      m.columnColour.size() != size_t(m.n) * 4)
-    throw Error("temporal GI: the compressed matrix's tables are inconsistent");
   n_ = m.n;
   blockSize_ = m.blockSize;
   globalScale_ = m.globalScale;
   padded_ = std::max(gi::paddedRows(n_), m.blockRows * m.blockSize);
   blockRowStart_ = gi::uploadBuffer(ctx, m.blockRowStart, "gi temporal block rows");
   blockColumn_ = gi::uploadBuffer(ctx, m.blockColumn, "gi temporal block columns");
-  blockData_ = gi::uploadBuffer(ctx, gi::gpuBlockWords(m), "gi temporal blocks");
+  blockData_ = gi::uploadBuffer(ctx, bake::gpuBlockWords(m), "gi temporal blocks");
   rowColour_ = gi::uploadBuffer(ctx, m.rowColour, "gi temporal row colours");
   std::vector<float> columns(size_t(padded_) * 4, 0.0f);  // padding columns weigh 0
   std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
