@@ -33,6 +33,13 @@ foreach(suite unit vulkan scene gi)
   endforeach()
 endforeach()
 
+# The apps' command-line parser (apps/common) under test; its library is defined here when the
+# apps are not built.
+if(NOT TARGET bounce_apps_common)
+  bounce_library(bounce_apps_common ${CMAKE_SOURCE_DIR}/apps/common bounce_engine_bake)
+endif()
+target_link_libraries(test_cli PRIVATE bounce_apps_common)
+
 # The walkthrough app end to end (label app): its command line, bad input, a headless run
 # with a camera path and a profile, and a window with a swapchain under Xvfb.
 if(TARGET walkthrough)

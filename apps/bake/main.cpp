@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "apps/bake/options.h"
+#include "apps/common/app_main.h"
 #include "apps/common/progress_bar.h"
 #include "engine/bake/bake_scene.h"
 #include "engine/bake/bake_file.h"
@@ -20,7 +21,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kExitError = 1, kExitBadInput = 2, kExitInterrupted = 130;
+constexpr const char* kInterrupted = "interrupted: no bake written (an existing file is untouched)";
 
 std::atomic<bool> g_cancel{false};
 static_assert(std::atomic<bool>::is_always_lock_free);  // set from a signal handler
@@ -35,11 +36,6 @@ void installSignalHandlers() {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 }
-
-// Bad input from the user (exit code 2), as opposed to a bake or I/O that failed.
-struct InputError : Error {
-  using Error::Error;
-};
 
 std::string mib(uint64_t bytes) {
   char text[64];
@@ -96,18 +92,18 @@ int run(const bakeapp::Options& o) {
   const bool builtin = o.scene.empty() || o.scene == "cornell-box";
   const fs::path scenePath = builtin ? scene::builtinCornellBoxPath() : o.scene;
   std::error_code ec;
-  if (!fs::exists(scenePath, ec)) throw InputError(scenePath.string() + ": no such scene file");
+  if (!fs::exists(scenePath, ec)) throw cli::BadInput(scenePath.string() + ": no such scene file");
   scene::Scene source;
   try {
     source = scene::loadScene(scenePath);
   } catch (const Error& e) {
-    throw InputError(e.what());
+    throw cli::BadInput(e.what());
   }
   const uint64_t hash = scene::hashScene(source);
   std::printf("scene         %s: %zu triangles, %zu lights, hash %016llx\n", scenePath.string().c_str(),
               source.triangleCount(), source.lights.size(), (unsigned long long)hash);
 
-  const bake::BakeParams params = o.params();
+  const bake::BakeParams& params = o.params;
   const fs::path out = o.out.empty() ? fs::path("bake") / (scenePath.stem().string() + ".bounce-bake") : o.out;
   const std::string name = out.string();
 
@@ -149,8 +145,8 @@ int run(const bakeapp::Options& o) {
   }
   bar.finish();
   if (g_cancel) {
-    std::fprintf(stderr, "interrupted: no bake written (an existing file is untouched)\n");
-    return kExitInterrupted;
+    std::fprintf(stderr, "%s\n", kInterrupted);
+    return cli::kExitInterrupted;
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -167,27 +163,5 @@ int run(const bakeapp::Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bakeapp::Options o;
-  try {
-    o = bakeapp::parseOptions({argv + 1, argv + argc});
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bake: error: %s\n", e.what());
-    return kExitBadInput;
-  }
-  if (o.help) {
-    std::printf("%s", bakeapp::usage());
-    return 0;
-  }
-  try {
-    return run(o);
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "bake: error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const bake::Cancelled&) {
-    std::fprintf(stderr, "interrupted: no bake written (an existing file is untouched)\n");
-    return kExitInterrupted;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bake: error: %s\n", e.what());
-    return kExitError;
-  }
+  return cli::appMain({"bake", bakeapp::usage(), kInterrupted}, argc, argv, bakeapp::parseOptions, run);
 }

@@ -24,6 +24,7 @@
 #include "apps/bench/options.h"
 #include "apps/bench/reference_cache.h"
 #include "apps/bench/report.h"
+#include "apps/common/app_main.h"
 #include "apps/common/progress_bar.h"
 #include "engine/camera/scene_view.h"
 #include "engine/bake/bake.h"
@@ -773,18 +774,6 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a sweep's log shows each record as it is measured
   std::signal(SIGINT, [](int) { g_interrupted = true; });
-  const std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
-    std::printf("%s", usage());
-    return 0;
-  }
-  try {
-    return run(parseOptions(args));
-  } catch (const bake::Cancelled&) {
-    std::fprintf(stderr, "\nbench: interrupted (records measured so far are in the JSON file)\n");
-    return 130;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench: error: %s\n", e.what());
-    return 1;
-  }
+  const cli::App app{"bench", usage(), "\nbench: interrupted (records measured so far are in the JSON file)"};
+  return cli::appMain(app, argc, argv, parseOptions, run);
 }

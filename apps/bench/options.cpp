@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "apps/common/args.h"
+#include "apps/common/bake_flags.h"
 #include "apps/common/cli.h"
-#include "engine//bake/transport.h"
+#include "engine/bake/transport.h"
 #include "engine/error.h"
 
 namespace bounce::bench {
@@ -12,27 +14,43 @@ namespace {
 
 const std::vector<std::string> kMethods = {"multibounce", "iterative", "iterative-sparse", "temporal"};
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (start <= s.size()) {
-    const size_t comma = s.find(',', start);
-    out.push_back(s.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
 std::string methodList() {
   std::string s;
   for (const std::string& m : kMethods) s += (s.empty() ? "" : ", ") + m;
   return s;
 }
 
+std::string sceneName(const std::string& flag, const std::string& name) {
+  if (name.empty()) throw Error(flag + ": empty scene name");
+  return name;
+}
+
+std::string methodName(const std::string& flag, const std::string& name) {
+  if (std::find(kMethods.begin(), kMethods.end(), name) == kMethods.end())
+    throw Error(flag + ": unknown method '" + name + "' (this build has " + methodList() + ")");
+  return name;
+}
+
+uint32_t temporalSamples(const std::string& flag, const std::string& text) {
+  return cli::number<uint32_t>(flag, text, 1, 256);
+}
+
+float blend(const std::string& flag, const std::string& text) { return cli::number<float>(flag, text, 0.0f, 0.999f); }
+
+// The defaults that depend on --quick.
+void completeDefaults(Options& o, bool framesGiven) {
+  if (o.csvPath.empty()) o.csvPath = std::filesystem::path(o.jsonPath).replace_extension(".csv").string();
+  if (o.bounces.empty())
+    o.bounces = o.quick ? std::vector<int>{1, 3, 8, bake::kInfiniteBounces}
+                        : std::vector<int>{1, 2, 3, 5, 8, bake::kInfiniteBounces};
+  if (o.rays.empty()) o.rays = o.quick ? std::vector<uint32_t>{1024} : std::vector<uint32_t>{256, 1024};
+  if (o.quick && !framesGiven) o.frames = 5;
+  if (o.samples.empty()) o.samples = o.quick ? std::vector<uint32_t>{8, 32} : std::vector<uint32_t>{8, 16, 32, 64, 128};
+}
+
 }  // namespace
 
-const char* usage() {
+std::string usage() {
   return R"(bench - the accuracy-vs-time sweep of bounce's GI methods
 
 usage: bench [--scene cornell-box|sponza|PATH[,...]]
@@ -84,7 +102,7 @@ and settings.
   --reference-cache  where references are kept (default out/reference-cache); an interrupted
                    reference keeps its completed samples there
   --no-reference   timings only (no accuracy fields)
-  --json           the benchmark records (../shared/design/bench-records.md)
+  --json           the benchmark records (docs/bench-records.md)
   --csv            the same records as a table (default: the JSON path with .csv)
   --report         an HTML report in DIR: accuracy-vs-time plots per scene with the Pareto
                    front, the images side by side (ours, reference, error) and the table
@@ -93,95 +111,37 @@ and settings.
 
 Options parseOptions(const std::vector<std::string>& args) {
   Options o;
-  bool framesGiven = false;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw Error(a + ": missing value");
-      return args[++i];
-    };
-    auto positive = [&](const std::string& v, uint32_t hi) { return cli::number<uint32_t>(a, v, 1, hi); };
-    if (a == "--scene") {
-      o.scenes = split(value());
-      for (const std::string& s : o.scenes)
-        if (s.empty()) throw Error("--scene: empty scene name");
-    } else if (a == "--methods") {
-      o.methods = split(value());
-      for (const std::string& m : o.methods)
-        if (std::find(kMethods.begin(), kMethods.end(), m) == kMethods.end())
-          throw Error("--methods: unknown method '" + m + "' (this build has " + methodList() + ")");
-    } else if (a == "--patches") {
-      o.patches.clear();
-      for (const std::string& p : split(value())) o.patches.push_back(positive(p, 100000));
-    } else if (a == "--rays") {
-      o.rays.clear();
-      for (const std::string& p : split(value())) o.rays.push_back(positive(p, 1u << 20));
-    } else if (a == "--bounces") {
-      o.bounces.clear();
-      for (const std::string& k : split(value()))
-        o.bounces.push_back(k == "inf" ? bake::kInfiniteBounces : int(cli::number<uint32_t>(a, k, 1, 16)));
-    } else if (a == "--compression") {
-      o.compressions.clear();
-      for (const std::string& c : split(value())) o.compressions.push_back(bake::parseCompression(c));
-    } else if (a == "--drop-budget") {
-      o.dropBudgets.clear();
-      for (const std::string& d : split(value())) o.dropBudgets.push_back(cli::dropBudget(a, d));
-    } else if (a == "--first-bounce") {
-      o.firstBounces.clear();
-      for (const std::string& f : split(value())) {
-        try {
-          o.firstBounces.push_back(bake::parseFirstBounce(f));
-        } catch (const Error& e) {
-          throw Error("--first-bounce: " + std::string(e.what()));
-        }
-      }
-    } else if (a == "--patch-samples") {
-      o.patchSamples = cli::number<uint32_t>(a, value(), 1, 64);
-    } else if (a == "--sender-samples") {
-      o.senderSamples.clear();
-      for (const std::string& v : split(value())) {
-        if (v != "on" && v != "off") throw Error("--sender-samples: '" + v + "' is not on or off");
-        o.senderSamples.push_back(v == "on");
-      }
-    } else if (a == "--samples") {
-      o.samples.clear();
-      for (const std::string& q : split(value())) o.samples.push_back(cli::number<uint32_t>(a, q, 1, 256));
-    } else if (a == "--vertex-gather") {
-      o.vertexGather.clear();
-      for (const std::string& r : split(value())) o.vertexGather.push_back(cli::vertexGatherRays(a, r));
-    } else if (a == "--blend") {
-      o.blends.clear();
-      for (const std::string& w : split(value())) o.blends.push_back(cli::number<float>(a, w, 0.0f, 0.999f));
-    } else if (a == "--frames") {
-      framesGiven = true;
-      o.frames = positive(value(), 10000);
-    } else if (a == "--jobs") o.jobs = positive(value(), 1024);
-    else if (a == "--size") {
-      const std::string v = value();
-      const size_t x = v.find('x');
-      if (x == std::string::npos) throw Error("--size " + v + ": expected WxH");
-      o.width = cli::number<uint32_t>("--size", v.substr(0, x), 16, 16384);
-      o.height = cli::number<uint32_t>("--size", v.substr(x + 1), 16, 16384);
-    } else if (a == "--quick") o.quick = true;
-    else if (a == "--reference-spp") o.referenceSpp = positive(value(), 1u << 16);
-    else if (a == "--reference-cache") o.referenceCache = value();
-    else if (a == "--no-reference") o.accuracy = false;
-    else if (a == "--json") o.jsonPath = value();
-    else if (a == "--csv") o.csvPath = value();
-    else if (a == "--report") o.reportDir = value();
-    else if (a == "--help" || a == "-h") throw Error("--help must come alone");
-    else throw Error("unknown option " + a + " (see --help)");
+  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
+    o.help = true;
+    return o;
   }
+  bool framesGiven = false;
+  cli::parseFlags(args, [&](cli::Args& a) {
+    if (cli::parseBakeFlagList(a, o)) return true;
+    if (a.is("--scene")) o.scenes = a.list(sceneName);
+    else if (a.is("--methods")) o.methods = a.list(methodName);
+    else if (a.is("--samples")) o.samples = a.list(temporalSamples);
+    else if (a.is("--blend")) o.blends = a.list(blend);
+    else if (a.is("--frames")) {
+      framesGiven = true;
+      o.frames = a.number<uint32_t>(1, 10000);
+    } else if (a.is("--size")) {
+      const cli::Size size = cli::imageSize(a.flag(), a.value(), 16);
+      o.width = size.width;
+      o.height = size.height;
+    } else if (a.is("--quick")) o.quick = true;
+    else if (a.is("--reference-spp")) o.referenceSpp = a.number<uint32_t>(1, 1u << 16);
+    else if (a.is("--reference-cache")) o.referenceCache = a.value();
+    else if (a.is("--no-reference")) o.accuracy = false;
+    else if (a.is("--json")) o.jsonPath = a.value();
+    else if (a.is("--csv")) o.csvPath = a.value();
+    else if (a.is("--report")) o.reportDir = a.value();
+    else if (a.isHelp()) throw Error("--help must come alone");
+    else return false;
+    return true;
+  });
   if (o.jsonPath.empty()) throw Error("--json FILE is required");
-  if (o.csvPath.empty()) o.csvPath = std::filesystem::path(o.jsonPath).replace_extension(".csv").string();
-  if (o.compressions.empty()) throw Error("--compression: no compression given");
-  if (o.bounces.empty())
-    o.bounces = o.quick ? std::vector<int>{1, 3, 8, bake::kInfiniteBounces}
-                        : std::vector<int>{1, 2, 3, 5, 8, bake::kInfiniteBounces};
-  if (o.rays.empty()) o.rays = o.quick ? std::vector<uint32_t>{1024} : std::vector<uint32_t>{256, 1024};
-  if (o.quick && !framesGiven) o.frames = 5;
-  if (o.samples.empty()) o.samples = o.quick ? std::vector<uint32_t>{8, 32} : std::vector<uint32_t>{8, 16, 32, 64, 128};
-  if (o.blends.empty()) throw Error("--blend: no value given");
+  completeDefaults(o, framesGiven);
   return o;
 }
 

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/common/app_main.h"
 #include "apps/reference/options.h"
 #include "engine/camera/scene_view.h"
 #include "engine/camera/camera_path_file.h"
@@ -175,21 +176,5 @@ int run(const reference::Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  reference::Options o;
-  try {
-    o = reference::parseOptions({argv + 1, argv + argc});
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "reference: error: %s\n", e.what());
-    return 2;
-  }
-  if (o.help) {
-    std::printf("%s", reference::usage());
-    return 0;
-  }
-  try {
-    return run(o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "reference: error: %s\n", e.what());
-    return 1;
-  }
+  return cli::appMain({"reference", reference::usage()}, argc, argv, reference::parseOptions, run);
 }

@@ -1,14 +1,12 @@
 #include "apps/reference/options.h"
 
-#include <charconv>
-
+#include "apps/common/args.h"
 #include "apps/common/cli.h"
 #include "engine/error.h"
 
 namespace bounce::reference {
-using cli::number;
 
-const char* usage() {
+std::string usage() {
   return R"(reference - path-traced ground truth of a bounce scene (Embree, CPU)
 
 usage: reference [options]
@@ -42,41 +40,35 @@ Bad options exit 2, a scene or camera path that cannot be read exits 1.
 
 Options parseOptions(const std::vector<std::string>& args) {
   Options o;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw Error(a + ": missing value");
-      return args[++i];
-    };
-    if (a == "--help" || a == "-h") o.help = true;
-    else if (a == "--scene") {
-      const std::string& v = value();
+  cli::parseFlags(args, [&](cli::Args& a) {
+    if (a.isHelp()) o.help = true;
+    else if (a.is("--scene")) {
+      const std::string& v = a.value();
       o.scene = v == "cornell-box" ? std::filesystem::path() : std::filesystem::path(v);
       if (v.empty()) throw Error("--scene: empty path");
-    } else if (a == "--size") {
-      const std::string& v = value();
-      const size_t x = v.find('x');
-      if (x == std::string::npos) throw Error("--size " + v + ": expected WxH, e.g. 1280x720");
-      o.width = number<uint32_t>("--size", v.substr(0, x), 1, 16384);
-      o.height = number<uint32_t>("--size", v.substr(x + 1), 1, 16384);
-    } else if (a == "--spp") o.spp = number<uint32_t>(a, value(), 1, 1000000);
-    else if (a == "--bounces") o.bounces = number<uint32_t>(a, value(), 0, 1024);
-    else if (a == "--seed") o.seed = number<uint64_t>(a, value(), 0, ~0ull);
-    else if (a == "--first-sample") o.firstSample = number<uint32_t>(a, value(), 0, 1u << 30);
-    else if (a == "--jobs") o.jobs = number<uint32_t>(a, value(), 1, 1024);
-    else if (a == "--jitter") o.jitter = true;
-    else if (a == "--camera-path") o.cameraPath = value();
-    else if (a == "--frame") o.frame = number<uint64_t>(a, value(), 0, 100000000);
-    else if (a == "--frames") o.frames = number<uint64_t>(a, value(), 1, 100000000);
-    else if (a == "--out") o.outDir = value();
-    else if (a == "--view") {
-      o.view = value();
+    } else if (a.is("--size")) {
+      const cli::Size size = cli::imageSize(a.flag(), a.value());
+      o.width = size.width;
+      o.height = size.height;
+    } else if (a.is("--spp")) o.spp = a.number<uint32_t>(1, 1000000);
+    else if (a.is("--bounces")) o.bounces = a.number<uint32_t>(0, 1024);
+    else if (a.is("--seed")) o.seed = a.number<uint64_t>(0, ~0ull);
+    else if (a.is("--first-sample")) o.firstSample = a.number<uint32_t>(0, 1u << 30);
+    else if (a.is("--jobs")) o.jobs = a.number<uint32_t>(1, 1024);
+    else if (a.is("--jitter")) o.jitter = true;
+    else if (a.is("--camera-path")) o.cameraPath = a.value();
+    else if (a.is("--frame")) o.frame = a.number<uint64_t>(0, 100000000);
+    else if (a.is("--frames")) o.frames = a.number<uint64_t>(1, 100000000);
+    else if (a.is("--out")) o.outDir = a.value();
+    else if (a.is("--view")) {
+      o.view = a.value();
       if (o.view != "Standard" && o.view != "ACES" && o.view != "Raw")
         throw Error("--view " + o.view + ": use Standard, ACES or Raw");
-    } else if (a == "--exposure") o.exposure = number<float>(a, value(), -40.0f, 40.0f);
-    else if (a == "--quiet") o.quiet = true;
-    else throw Error("unknown option " + a + " (see --help)");
-  }
+    } else if (a.is("--exposure")) o.exposure = a.number<float>(-40.0f, 40.0f);
+    else if (a.is("--quiet")) o.quiet = true;
+    else return false;
+    return true;
+  });
   if (o.frame && *o.frame >= o.frames)
     throw Error("--frame " + std::to_string(*o.frame) + ": must be below --frames " + std::to_string(o.frames));
   if ((o.frame || o.frames != 8) && o.cameraPath.empty()) throw Error("--frame/--frames need --camera-path");

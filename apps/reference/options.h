@@ -29,6 +29,6 @@ struct Options {
 
 // Throws bounce::Error naming the argument on anything unknown, missing or absurd.
 Options parseOptions(const std::vector<std::string>& args);
-const char* usage();
+std::string usage();
 
 }  // namespace bounce::reference

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "apps/common/app_main.h"
 #include "apps/common/progress_bar.h"
 #include "apps/walkthrough/options.h"
 #include "engine/camera/scene_view.h"
@@ -111,18 +112,7 @@ int run(const walkthrough::Options& o) {
   std::optional<bake::Bake> baked;
   scene::Scene renderScene;
   if (o.gi != "off") {
-    bake::BakeParams bp;
-    bp.patches.targetCount = o.patches;
-    bp.patches.patchSize = o.patchSize;
-    bp.formFactors.raysPerPatch = o.rays;
-    bp.formFactors.jobs = o.jobs;
-    bp.vertexGather.rays = o.vertexGather;
-    bp.vertexGather.seed = bp.formFactors.seed;
-    bp.bounces = o.bounces;
-    bp.compression = bake::parseCompression(o.compression);
-    bp.dropBudget = o.dropBudget;
-    bp.firstBounce = o.firstBounce;
-    bp.senderSamples = o.senderSamples;
+    const bake::BakeParams& bp = o.bakeParams;
     const std::filesystem::path file =
         o.bakeFile.empty() ? std::filesystem::path("bake") / (scenePath.stem().string() + ".bounce-bake") : o.bakeFile;
     const double bakeStart = nowMs();
@@ -149,8 +139,8 @@ int run(const walkthrough::Options& o) {
                 : settings.gi.method == passes::GiMethod::Temporal
                     ? ("temporal, " + std::to_string(o.samples) + " samples per patch, blend " +
                        std::to_string(o.blend).substr(0, 5) + ", " + bake::bouncesName(bp.bounces) + " bounces, " +
-                       o.compression).c_str()
-                    : ("multi-bounce matrix, " + bake::bouncesName(bp.bounces) + " bounces, " + o.compression).c_str(),
+                       bake::compressionName(bp.compression)).c_str()
+                    : ("multi-bounce matrix, " + bake::bouncesName(bp.bounces) + " bounces, " + bake::compressionName(bp.compression)).c_str(),
                 nowMs() - bakeStart);
   }
   passes::Renderer renderer(ctx, baked ? renderScene : scene, settings, baked ? &*baked : nullptr);
@@ -282,18 +272,7 @@ int run(const walkthrough::Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    const walkthrough::Options o = walkthrough::parseOptions({argv + 1, argv + argc});
-    if (o.help) {
-      std::printf("%s", walkthrough::usage());
-      return 0;
-    }
-    return run(o);
-  } catch (const bake::Cancelled&) {
-    std::fprintf(stderr, "\nwalkthrough: interrupted while baking: no bake written (an existing file is untouched)\n");
-    return 130;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "walkthrough: error: %s\n", e.what());
-    return 1;
-  }
+  const cli::App app{"walkthrough", walkthrough::usage(),
+                     "\nwalkthrough: interrupted while baking: no bake written (an existing file is untouched)"};
+  return cli::appMain(app, argc, argv, walkthrough::parseOptions, run);
 }

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The accuracy-vs-time sweep end to end on a tiny Cornell bake and a tiny reference: it must
-# exit 0 and write benchmark records (../shared/design/bench-records.md) for both methods
-# with the fields the README's tables and the targets use, the CSV, the HTML report with its
-# images, and a reference cache that the second run loads instead of rendering; bad input
-# (and a damaged cache) must be reported.
+# exit 0 and write benchmark records (docs/bench-records.md) for both methods with the fields
+# docs/measurements.md's tables and the targets use, the CSV, the HTML report with its images,
+# and a reference cache that the second run loads instead of rendering; bad input (and a
+# damaged cache) must be reported.
 set -euo pipefail
 bench=$1 out=$2
 rm -rf "$out"; mkdir -p "$out"
