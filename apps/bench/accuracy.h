@@ -20,7 +20,7 @@ image::ImageRGBA32F indirectOf(const image::ImageRGBA32F& full, const image::Ima
 
 image::ImageRGBA8 displayImage(const image::ImageRGBA32F& linear, const colour::DisplayTransform& display);
 
-// The record fields (bench-records.md, plus the variants named in the README):
+// The record fields (docs/bench-records.md, plus the variants docs/measurements.md names):
 //   ssim, psnr                       display image (SSIM: mean of R, G, B)
 //   ssim_linear                      linear luminance (L = 99.9th percentile of the reference)
 //   rel_mse                          linear RGB

@@ -17,8 +17,8 @@ void markPareto(nlohmann::json& doc);
 // A short readable name of a record's configuration ("multibounce K=inf block16 1024p 256r").
 std::string recordLabel(const nlohmann::json& record);
 
-// One row per record; columns in a fixed order (the record fields the README and the targets
-// use), empty where a record lacks the field.
+// One row per record; columns in a fixed order (the record fields docs/measurements.md and
+// the targets use), empty where a record lacks the field.
 void writeCsv(const std::filesystem::path& path, const nlohmann::json& doc);
 
 // dir/index.html for the records in doc: per scene the accuracy-vs-time plots (full and
