@@ -2,17 +2,18 @@
 // the engine's initial camera and lights (or a camera path's frame), written as HDR images
 // (full, direct-only, indirect-only) and as PNGs through the engine's display transform.
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
 #include <memory>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
 #include "apps/common/app_main.h"
+#include "apps/common/clock.h"
 #include "apps/reference/options.h"
 #include "engine/camera/scene_view.h"
 #include "engine/camera/camera_path_file.h"
@@ -35,11 +36,6 @@ double cpuSeconds() {
   timespec t{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-
-double nowMs() {
-  using namespace std::chrono;
-  return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
 }
 
 std::string duration(double seconds) {
@@ -73,64 +69,11 @@ void writeImages(const std::filesystem::path& dir, const std::string& stem, cons
   image::writePng(dir / (stem + ".png"), image::quantizeToRgba8(encoded));
 }
 
-int run(const reference::Options& o) {
-  const std::filesystem::path scenePath = o.scene.empty() ? scene::builtinCornellBoxPath() : o.scene;
-  const double loadStart = nowMs();
-  const scene::Scene scene = scene::loadScene(scenePath);
-  std::printf("scene %s: %zu triangles, %zu materials, %zu lights (%.0f ms)\n", scenePath.string().c_str(),
-              scene.triangleCount(), scene.materials.size(), scene.lights.size(), nowMs() - loadStart);
-  const colour::DisplayTransform display(o.view);  // before the render: a bad view fails fast
-
-  std::unique_ptr<camera::CameraPath> path;
-  if (!o.cameraPath.empty()) path = std::make_unique<camera::CameraPath>(camera::loadCameraPath(o.cameraPath));
-
-  pathtrace::PathTraceSettings settings;
-  settings.width = o.width.value_or(1280);
-  settings.height = o.height.value_or(720);
-  // walkthrough's rule for the default size (square for a square glTF camera), at 512.
-  if (!o.width && !scene.cameras.empty() && std::abs(scene.cameras.front().aspect - 1.0f) < 1e-3f)
-    settings.width = settings.height = 512;
-  settings.spp = o.spp;
-  settings.maxBounces = o.bounces;
-  settings.seed = o.seed;
-  settings.firstSample = o.firstSample;
-  settings.jobs = o.jobs;
-  settings.jitter = o.jitter;
-
-  camera::CameraPose pose = camera::initialCamera(scene);
-  std::vector<scene::Light> lights = camera::initialLights(scene);
-  uint64_t frame = 0;
-  if (path) {
-    frame = o.frame.value_or(o.frames - 1);
-    pose = path->evaluateAtFrame(frame, o.frames);
-    lights = camera::lightsAt(lights, path.get(), path->timeAtFrame(frame, o.frames));
-  }
-
-  const double buildStart = nowMs();
-  const pathtrace::PathTracer tracer(scene);
-  const double buildMs = nowMs() - buildStart;
-  std::printf("BVH built in %.0f ms; rendering %ux%u, %u spp, %u bounces, seed %llu\n", buildMs, settings.width,
-              settings.height, settings.spp, settings.maxBounces, (unsigned long long)settings.seed);
-  std::fflush(stdout);
-
-  std::signal(SIGINT, onSignal);
-  pathtrace::ProgressFn progress;
-  if (!o.quiet) progress = progressBar;
-  const double cpuStart = cpuSeconds();
-  const pathtrace::PathTraceResult r = tracer.render(pose, lights, settings, progress, &g_interrupted);
-  const double cpu = cpuSeconds() - cpuStart;
-  if (!o.quiet) std::fprintf(stderr, "\n");
-  std::signal(SIGINT, SIG_DFL);
-
-  if (r.samples == 0) {
-    std::fprintf(stderr, "reference: interrupted before the first pass completed; nothing written\n");
-    return 130;
-  }
-  std::filesystem::create_directories(o.outDir);
-  writeImages(o.outDir, "reference", r.full, display, o.exposure);
-  writeImages(o.outDir, "reference_direct", r.direct, display, o.exposure);
-  writeImages(o.outDir, "reference_indirect", r.indirect, display, o.exposure);
-
+// reference.json: the settings, the camera, and the render's speed.
+nlohmann::json runRecord(const reference::Options& o, const std::filesystem::path& scenePath,
+                         const pathtrace::PathTraceSettings& settings, const camera::CameraPose& pose,
+                         std::optional<uint64_t> pathFrame, double buildMs, const pathtrace::PathTraceResult& r,
+                         double cpu) {
   nlohmann::json j;
   j["scene"] = scenePath.string();
   j["width"] = settings.width;
@@ -146,7 +89,7 @@ int run(const reference::Options& o) {
   j["camera"] = {{"position", {pose.position.x, pose.position.y, pose.position.z}},
                  {"orientation", {pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z}},
                  {"yfov", pose.yfov}};
-  if (path) j["cameraPath"] = {{"file", o.cameraPath.string()}, {"frame", frame}, {"frames", o.frames}};
+  if (pathFrame) j["cameraPath"] = {{"file", o.cameraPath.string()}, {"frame", *pathFrame}, {"frames", o.frames}};
   j["view"] = o.view;
   j["exposure"] = o.exposure;
   j["bvhMs"] = buildMs;
@@ -156,6 +99,73 @@ int run(const reference::Options& o) {
   j["samplesPerSecond"] = r.samplesPerSecond();
   j["raysPerSecond"] = r.seconds > 0 ? double(r.rays) / r.seconds : 0.0;
   j["droppedSamples"] = r.droppedSamples;
+  return j;
+}
+
+pathtrace::PathTraceSettings traceSettings(const reference::Options& o, const scene::Scene& scene) {
+  pathtrace::PathTraceSettings settings;
+  settings.width = o.width.value_or(1280);
+  settings.height = o.height.value_or(720);
+  // walkthrough's rule for the default size (square for a square glTF camera), at 512.
+  if (!o.width && !scene.cameras.empty() && std::abs(scene.cameras.front().aspect - 1.0f) < 1e-3f)
+    settings.width = settings.height = 512;
+  settings.spp = o.spp;
+  settings.maxBounces = o.bounces;
+  settings.seed = o.seed;
+  settings.firstSample = o.firstSample;
+  settings.jobs = o.jobs;
+  settings.jitter = o.jitter;
+  return settings;
+}
+
+int run(const reference::Options& o) {
+  const std::filesystem::path scenePath = o.scene.empty() ? scene::builtinCornellBoxPath() : o.scene;
+  const double loadStart = cli::nowMs();
+  const scene::Scene scene = scene::loadScene(scenePath);
+  std::printf("scene %s: %zu triangles, %zu materials, %zu lights (%.0f ms)\n", scenePath.string().c_str(),
+              scene.triangleCount(), scene.materials.size(), scene.lights.size(), cli::nowMs() - loadStart);
+  const colour::DisplayTransform display(o.view);  // before the render: a bad view fails fast
+
+  std::unique_ptr<camera::CameraPath> path;
+  if (!o.cameraPath.empty()) path = std::make_unique<camera::CameraPath>(camera::loadCameraPath(o.cameraPath));
+
+  const pathtrace::PathTraceSettings settings = traceSettings(o, scene);
+
+  camera::CameraPose pose = camera::initialCamera(scene);
+  std::vector<scene::Light> lights = camera::initialLights(scene);
+  uint64_t frame = 0;
+  if (path) {
+    frame = o.frame.value_or(o.frames - 1);
+    pose = path->evaluateAtFrame(frame, o.frames);
+    lights = camera::lightsAt(lights, path.get(), path->timeAtFrame(frame, o.frames));
+  }
+
+  const double buildStart = cli::nowMs();
+  const pathtrace::PathTracer tracer(scene);
+  const double buildMs = cli::nowMs() - buildStart;
+  std::printf("BVH built in %.0f ms; rendering %ux%u, %u spp, %u bounces, seed %llu\n", buildMs, settings.width,
+              settings.height, settings.spp, settings.maxBounces, (unsigned long long)settings.seed);
+  std::fflush(stdout);
+
+  std::signal(SIGINT, onSignal);
+  pathtrace::ProgressFn progress;
+  if (!o.quiet) progress = progressBar;
+  const double cpuStart = cpuSeconds();
+  const pathtrace::PathTraceResult r = tracer.render(pose, lights, settings, progress, &g_interrupted);
+  const double cpu = cpuSeconds() - cpuStart;
+  if (!o.quiet) std::fprintf(stderr, "\n");
+  std::signal(SIGINT, SIG_DFL);
+
+  if (r.samples == 0) {
+    std::fprintf(stderr, "reference: interrupted before the first pass completed; nothing written\n");
+    return cli::kExitInterrupted;
+  }
+  std::filesystem::create_directories(o.outDir);
+  writeImages(o.outDir, "reference", r.full, display, o.exposure);
+  writeImages(o.outDir, "reference_direct", r.direct, display, o.exposure);
+  writeImages(o.outDir, "reference_indirect", r.indirect, display, o.exposure);
+
+  const nlohmann::json j = runRecord(o, scenePath, settings, pose, path ? std::optional(frame) : std::nullopt, buildMs, r, cpu);
   {
     std::ofstream out(o.outDir / "reference.json");
     if (!out) throw Error((o.outDir / "reference.json").string() + ": cannot write");
@@ -168,9 +178,9 @@ int run(const reference::Options& o) {
   std::printf("wrote %s/reference{,_direct,_indirect}.{exr,png} and reference.json\n", o.outDir.string().c_str());
   if (r.cancelled) {
     std::fprintf(stderr, "reference: interrupted: the images hold %u of %u spp\n", r.samples, settings.spp);
-    return 130;
+    return cli::kExitInterrupted;
   }
-  return 0;
+  return cli::kExitOk;
 }
 
 }  // namespace
