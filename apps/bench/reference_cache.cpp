@@ -44,6 +44,64 @@ image::ImageRGBA32F weighted(const image::ImageRGBA32F& a, uint32_t n, const ima
   return out;
 }
 
+// The cached images and sample counts of out.dir into out; throws bounce::Error for a file
+// that is missing, malformed or of another size than w x h.
+void loadCached(ReferenceImages& out, uint32_t w, uint32_t h) {
+  unsigned n = 0, even = 0, odd = 0;
+  const std::string counts = readText(out.dir / "samples.txt");
+  if (std::sscanf(counts.c_str(), "samples %u even %u odd %u", &n, &even, &odd) != 3 || n == 0 || even + odd != n)
+    throw Error((out.dir / "samples.txt").string() + ": missing or malformed");
+  image::ImageRGBA32F* images[5] = {&out.full, &out.direct, &out.indirect, &out.halves[0], &out.halves[1]};
+  for (int i = 0; i < 5; ++i) {
+    *images[i] = image::readExr(out.dir / kImages[i]);
+    if (images[i]->width != w || images[i]->height != h)
+      throw Error((out.dir / kImages[i]).string() + ": size " + std::to_string(images[i]->width) + "x" +
+                  std::to_string(images[i]->height) + ", expected " + std::to_string(w) + "x" + std::to_string(h));
+  }
+  out.spp = n;
+  out.halfSpp[0] = even;
+  out.halfSpp[1] = odd;
+  out.cached = true;
+}
+
+// The render's samples weighted into those of out (the render continues them).
+void addSamples(ReferenceImages& out, const pathtrace::PathTraceResult& r) {
+  const uint32_t n = out.spp, m = r.samples;
+  out.full = weighted(out.full, n, r.full, m);
+  out.direct = weighted(out.direct, n, r.direct, m);
+  out.indirect = weighted(out.indirect, n, r.indirect, m);
+  for (int k = 0; k < 2; ++k) {
+    out.halves[k] = weighted(out.halves[k], out.halfSpp[k], r.halves[k], r.halfSamples[k]);
+    out.halfSpp[k] += r.halfSamples[k];
+  }
+  out.spp = n + m;
+  out.renderedSpp = m;
+  out.seconds = r.seconds;
+}
+
+// Writes out's images and texts into a temporary folder renamed into place: a crash or Ctrl-C
+// while writing never leaves a half-written reference that a later run would trust.
+void store(const ReferenceImages& out) {
+  const std::filesystem::path tmp = out.dir.string() + ".tmp";
+  std::error_code ec;
+  std::filesystem::remove_all(tmp, ec);
+  std::filesystem::create_directories(tmp, ec);
+  if (ec) throw Error(tmp.string() + ": cannot create the reference cache folder (" + ec.message() + ")");
+  const image::ImageRGBA32F* images[5] = {&out.full, &out.direct, &out.indirect, &out.halves[0], &out.halves[1]};
+  for (int i = 0; i < 5; ++i) image::writeExr(tmp / kImages[i], *images[i]);
+  for (const auto& [file, text] :
+       {std::pair<const char*, std::string>{"key.txt", out.key},
+        {"samples.txt", "samples " + std::to_string(out.spp) + " even " + std::to_string(out.halfSpp[0]) + " odd " +
+                            std::to_string(out.halfSpp[1]) + "\n"}}) {
+    std::ofstream f(tmp / file, std::ios::binary);
+    f << text;
+    if (!f) throw Error((tmp / file).string() + ": cannot write");
+  }
+  std::filesystem::remove_all(out.dir, ec);
+  std::filesystem::rename(tmp, out.dir, ec);
+  if (ec) throw Error(out.dir.string() + ": cannot store the reference (" + ec.message() + ")");
+}
+
 }  // namespace
 
 std::string referenceKey(const ReferenceRequest& r) {
@@ -72,34 +130,18 @@ ReferenceImages loadOrRenderReference(const std::filesystem::path& cacheDir, con
   char name[32];
   std::snprintf(name, sizeof name, "%016llx", (unsigned long long)fnv1a(out.key));
   out.dir = cacheDir / name;
-  const uint32_t w = request.settings.width, h = request.settings.height;
   std::string why = "not cached";
   if (std::filesystem::exists(out.dir / "key.txt")) {
     if (readText(out.dir / "key.txt") != out.key) {
       why = "another reference has its hash";
     } else {
       try {
-        unsigned n = 0, even = 0, odd = 0;
-        const std::string counts = readText(out.dir / "samples.txt");
-        if (std::sscanf(counts.c_str(), "samples %u even %u odd %u", &n, &even, &odd) != 3 || n == 0 || even + odd != n)
-          throw Error((out.dir / "samples.txt").string() + ": missing or malformed");
-        image::ImageRGBA32F* images[5] = {&out.full, &out.direct, &out.indirect, &out.halves[0], &out.halves[1]};
-        for (int i = 0; i < 5; ++i) {
-          *images[i] = image::readExr(out.dir / kImages[i]);
-          if (images[i]->width != w || images[i]->height != h)
-            throw Error((out.dir / kImages[i]).string() + ": size " + std::to_string(images[i]->width) + "x" +
-                        std::to_string(images[i]->height) + ", expected " + std::to_string(w) + "x" +
-                        std::to_string(h));
-        }
-        out.spp = n;
-        out.halfSpp[0] = even;
-        out.halfSpp[1] = odd;
-        out.cached = true;
-        if (n >= request.settings.spp) {
-          if (log) *log = out.dir.string() + ": cached reference loaded (" + std::to_string(n) + " spp)";
+        loadCached(out, request.settings.width, request.settings.height);
+        if (out.spp >= request.settings.spp) {
+          if (log) *log = out.dir.string() + ": cached reference loaded (" + std::to_string(out.spp) + " spp)";
           return out;
         }
-        why = "cached with " + std::to_string(n) + " spp, continued";
+        why = "cached with " + std::to_string(out.spp) + " spp, continued";
       } catch (const std::exception& e) {
         why = std::string("unusable (") + e.what() + ")";
         ReferenceImages fresh;
@@ -109,48 +151,20 @@ ReferenceImages loadOrRenderReference(const std::filesystem::path& cacheDir, con
       }
     }
   }
-  // Render the missing samples, then write into a temporary folder renamed into place: a crash
-  // or Ctrl-C while writing never leaves a half-written reference that a later run would trust.
+  // Render the missing samples, then store them with those cached.
   const pathtrace::PathTracer tracer(*request.scene);
   pathtrace::PathTraceSettings settings = request.settings;
   settings.firstSample = out.spp;
   settings.spp = request.settings.spp - out.spp;
   const pathtrace::PathTraceResult r = tracer.render(request.camera, request.lights, settings, progress, cancel);
-  const uint32_t n = out.spp, m = r.samples;
-  if (m > 0) {
-    out.full = weighted(out.full, n, r.full, m);
-    out.direct = weighted(out.direct, n, r.direct, m);
-    out.indirect = weighted(out.indirect, n, r.indirect, m);
-    for (int k = 0; k < 2; ++k) {
-      out.halves[k] = weighted(out.halves[k], out.halfSpp[k], r.halves[k], r.halfSamples[k]);
-      out.halfSpp[k] += r.halfSamples[k];
-    }
-    out.spp = n + m;
-    out.renderedSpp = m;
-    out.seconds = r.seconds;
-    const std::filesystem::path tmp = out.dir.string() + ".tmp";
-    std::error_code ec;
-    std::filesystem::remove_all(tmp, ec);
-    std::filesystem::create_directories(tmp, ec);
-    if (ec) throw Error(tmp.string() + ": cannot create the reference cache folder (" + ec.message() + ")");
-    const image::ImageRGBA32F* images[5] = {&out.full, &out.direct, &out.indirect, &out.halves[0], &out.halves[1]};
-    for (int i = 0; i < 5; ++i) image::writeExr(tmp / kImages[i], *images[i]);
-    for (const auto& [file, text] :
-         {std::pair<const char*, std::string>{"key.txt", out.key},
-          {"samples.txt", "samples " + std::to_string(out.spp) + " even " + std::to_string(out.halfSpp[0]) + " odd " +
-                              std::to_string(out.halfSpp[1]) + "\n"}}) {
-      std::ofstream f(tmp / file, std::ios::binary);
-      f << text;
-      if (!f) throw Error((tmp / file).string() + ": cannot write");
-    }
-    std::filesystem::remove_all(out.dir, ec);
-    std::filesystem::rename(tmp, out.dir, ec);
-    if (ec) throw Error(out.dir.string() + ": cannot store the reference (" + ec.message() + ")");
+  if (r.samples > 0) {
+    addSamples(out, r);
+    store(out);
   }
   if (r.cancelled) throw bake::Cancelled();
   if (log) {
     char buf[96];
-    std::snprintf(buf, sizeof buf, "; rendered %u spp in %.1f s (%u in all)", m, r.seconds, out.spp);
+    std::snprintf(buf, sizeof buf, "; rendered %u spp in %.1f s (%u in all)", r.samples, r.seconds, out.spp);
     *log = out.dir.string() + ": " + why + buf;  // `why` may hold long paths: not through the buffer
   }
   return out;
