@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "apps/common/args.h"
@@ -96,20 +97,13 @@ TEST(CliArgs, NumbersAndSizes) {
 }
 
 TEST(CliBakeFlags, DefaultsAreTheBakeParamsDefaults) {
-  const bake::BakeParams p = params({});
-  const bake::BakeParams d;
-  EXPECT_EQ(p.patches.targetCount, d.patches.targetCount);
-  EXPECT_EQ(p.patches.patchSize, d.patches.patchSize);
-  EXPECT_EQ(p.patches.samplesPerPatch, d.patches.samplesPerPatch);
-  EXPECT_EQ(p.formFactors.raysPerPatch, d.formFactors.raysPerPatch);
-  EXPECT_EQ(p.formFactors.seed, d.formFactors.seed);
-  EXPECT_EQ(p.formFactors.jobs, d.formFactors.jobs);
-  EXPECT_EQ(p.bounces, d.bounces);
-  EXPECT_EQ(p.compression, d.compression);
-  EXPECT_EQ(p.dropBudget, d.dropBudget);
-  EXPECT_EQ(p.firstBounce, d.firstBounce);
-  EXPECT_EQ(p.senderSamples, d.senderSamples);
-  EXPECT_EQ(p.vertexGather.rays, 0u);
+  auto fields = [](const bake::BakeParams& p) {
+    return std::tie(p.patches.targetCount, p.patches.patchSize, p.patches.samplesPerPatch, p.formFactors.raysPerPatch,
+                    p.formFactors.seed, p.formFactors.jobs, p.bounces, p.compression, p.dropBudget, p.firstBounce,
+                    p.senderSamples, p.vertexGather.rays);
+  };
+  const bake::BakeParams p = params({}), d;
+  EXPECT_EQ(fields(p), fields(d));
   EXPECT_EQ(p.vertexGather.seed, d.formFactors.seed);
 }
 
