@@ -102,8 +102,10 @@ void addAccuracy(SceneRun& s, passes::Renderer& r, const FrameSet& direct, nlohm
   savePng(s.imageDir / (id + "_error.png"), metrics::relativeErrorImage(ours.full, s.reference.full, 0.5));
   savePng(s.imageDir / (id + "_error_indirect.png"),
           metrics::relativeErrorImage(ours.indirect, s.reference.indirect, 0.5));
-  rec["images"] = {{"full", dir + "/" + id + ".png"}, {"indirect", dir + "/" + id + "_indirect.png"},
-                   {"error", dir + "/" + id + "_error.png"}, {"error_indirect", dir + "/" + id + "_error_indirect.png"}};
+  rec["images"] = {{"full", dir + "/" + id + ".png"},
+                   {"indirect", dir + "/" + id + "_indirect.png"},
+                   {"error", dir + "/" + id + "_error.png"},
+                   {"error_indirect", dir + "/" + id + "_error_indirect.png"}};
 }
 
 }  // namespace bounce::bench

@@ -60,13 +60,15 @@ void computeFormFactors(BakeRun& run) {
   b.sceneHash = s.sceneHash;
   b.patches = run.p.patches;
   const double t0 = cli::nowSeconds();
-  b.formFactors = bake::computeFormFactors(run.p.render, b.patches, b.params.formFactors, s.progress, &b.formFactorStats);
+  b.formFactors =
+      bake::computeFormFactors(run.p.render, b.patches, b.params.formFactors, s.progress, &b.formFactorStats);
   run.formFactorSeconds = cli::nowSeconds() - t0;
   s.bar.finish();
   std::printf("  %u patches (%.2f s), %u rays: form factors %.2f s, %llu non-zeros, row sums %.4f..%.4f, "
               "reciprocity error %.4f\n",
-              run.p.size(), run.p.seconds, run.rays, run.formFactorSeconds, (unsigned long long)b.formFactors.nonZeros(),
-              b.formFactorStats.rowSumMin, b.formFactorStats.rowSumMax, b.formFactorStats.reciprocityError);
+              run.p.size(), run.p.seconds, run.rays, run.formFactorSeconds,
+              (unsigned long long)b.formFactors.nonZeros(), b.formFactorStats.rowSumMin, b.formFactorStats.rowSumMax,
+              b.formFactorStats.reciprocityError);
   run.base["scene"] = s.label;
   run.base["resolution"] = {s.extent.width, s.extent.height};
   run.base["frames"] = s.o.frames;

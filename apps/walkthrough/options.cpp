@@ -46,7 +46,8 @@ usage: walkthrough [options]
   --bake FILE          bake file (default bake/<scene name>.bounce-bake); made when missing,
                        stale or corrupt, reused otherwise
   --rebake             bake even if the file is valid
-)" + cli::bakeFlagsHelp(kBakeFlags) + R"(  --iterative-bounces K  bounces per frame of --gi iterative[-sparse] (default 3)
+)" + cli::bakeFlagsHelp(kBakeFlags) +
+         R"(  --iterative-bounces K  bounces per frame of --gi iterative[-sparse] (default 3)
   --samples Q          samples per patch per frame of --gi temporal, 1..256 (default 32)
   --blend W            history weight of --gi temporal, 0..0.999 (default 0.9): the estimate
                        settles over 1/(1-W) frames after a light change, then GI stops

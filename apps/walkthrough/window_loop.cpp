@@ -19,7 +19,8 @@ std::vector<scene::Light> movedLights(std::vector<scene::Light> lights, int step
   for (scene::Light& l : lights) {
     if (l.type == scene::LightType::Directional) {
       const float a = glm::radians(10.0f * float(step)), c = std::cos(a), s = std::sin(a);
-      l.direction = glm::vec3(c * l.direction.x + s * l.direction.z, l.direction.y, -s * l.direction.x + c * l.direction.z);
+      const glm::vec3 d = l.direction;
+      l.direction = glm::vec3(c * d.x + s * d.z, d.y, -s * d.x + c * d.z);
     } else {
       l.position.x += 0.05f * bounds.diagonal() * float(step);
     }

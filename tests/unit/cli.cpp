@@ -119,7 +119,8 @@ TEST(CliBakeFlags, PatchSize) {
   EXPECT_EQ(params({"--patch-size", "0.5"}).patches.patchSize, 0.5f);
   EXPECT_EQ(params({"--patch-size", "1e-30"}).patches.patchSize, 1e-30f);
   for (const char* bad : {"0", "-1", "inf", "nan", "abc", ""})
-    EXPECT_EQ(bakeError({"--patch-size", bad}), std::string("--patch-size ") + bad + ": expected a size > 0 in scene units");
+    EXPECT_EQ(bakeError({"--patch-size", bad}),
+              std::string("--patch-size ") + bad + ": expected a size > 0 in scene units");
   EXPECT_EQ(bakeError({"--patches", "100", "--patch-size", "0.5"}), "--patches and --patch-size: give one of them");
 }
 
@@ -168,14 +169,16 @@ TEST(CliBakeFlags, DropBudget) {
   EXPECT_EQ(params({"--drop-budget", "0.0499999"}).dropBudget, 0.0499999f);
   for (const char* bad : {"0.051", "-0.001", "nan", "x"})
     EXPECT_EQ(bakeError({"--drop-budget", bad}),
-              std::string("--drop-budget ") + bad + ": expected a fraction of a receiver's light in 0..0.05 (0: keep every block)");
+              std::string("--drop-budget ") + bad +
+                  ": expected a fraction of a receiver's light in 0..0.05 (0: keep every block)");
 }
 
 TEST(CliBakeFlags, FirstBounceAndSenderSamples) {
   EXPECT_EQ(params({"--first-bounce", "auto"}).firstBounce, bake::FirstBounce::Auto);
   EXPECT_EQ(params({"--first-bounce", "separate"}).firstBounce, bake::FirstBounce::Separate);
   EXPECT_EQ(params({"--first-bounce", "in-matrix"}).firstBounce, bake::FirstBounce::InMatrix);
-  EXPECT_EQ(bakeError({"--first-bounce", "both"}), "--first-bounce: first bounce 'both': expected auto, separate or in-matrix");
+  EXPECT_EQ(bakeError({"--first-bounce", "both"}),
+            "--first-bounce: first bounce 'both': expected auto, separate or in-matrix");
   EXPECT_TRUE(params({"--sender-samples", "on"}).senderSamples);
   EXPECT_FALSE(params({"--sender-samples", "off"}).senderSamples);
   EXPECT_EQ(bakeError({"--sender-samples", "yes"}), "--sender-samples: 'yes' is not on or off");
@@ -200,7 +203,8 @@ TEST(CliBakeFlags, AnAppTakesItsOwnSubset) {
   const cli::BakeFlags f = parseBake({"--rays", "64", "--jobs", "2"}, walkthrough);
   EXPECT_EQ(f.given, unsigned(cli::kRaysFlag | cli::kJobsFlag));
   const std::string help = cli::bakeFlagsHelp(walkthrough);
-  EXPECT_NE(help.find("  --patches N          target patch count, 1..1000000 (default 1024)\n"), std::string::npos) << help;
+  EXPECT_NE(help.find("  --patches N          target patch count, 1..1000000 (default 1024)\n"), std::string::npos)
+      << help;
   EXPECT_NE(help.find("\n                       none; the vertices blend"), std::string::npos) << help;
   EXPECT_EQ(help.find("--seed"), std::string::npos);
   EXPECT_EQ(help.find("--samples"), std::string::npos);
