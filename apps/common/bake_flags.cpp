@@ -84,7 +84,7 @@ namespace {
 using Text = const std::string&;
 
 // One shared flag: what it sets in the bake parameters and its usage lines ('\n' between
-// lines). A table, one row per flag, rather than code: its length is its flags'.
+// lines). A table, one row per flag: a new shared flag is a new row.
 struct SharedFlag {
   BakeFlag bit;
   const char* name;
