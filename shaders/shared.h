@@ -71,7 +71,7 @@ struct DisplayPush {
   vec4 params;  // x: exposure scale (2^EV), y: output width, z: output height
 };
 
-// Radiosity GI (passes/radiosity.*). Patch data lives in the bake's patch order (Morton order
+// Radiosity GI (passes/radiosity/). Patch data lives in the bake's patch order (Morton order
 // of the centres), which is also the order of the transport matrix's rows and columns.
 struct GiPatch {
   vec4 albedo;    // rgb mean albedo
@@ -127,7 +127,7 @@ struct GiPush {
 #define BOUNCE_BLOCK_WORDS(B) (BOUNCE_BLOCK_CHROMA_WORD(B) + BOUNCE_BLOCK_CHROMA_WORDS(B))
 #define BOUNCE_GPU_BLOCK_WORDS(B) (BOUNCE_GPU_BLOCK_CHROMA_WORD(B) + BOUNCE_GPU_BLOCK_CHROMA_WORDS)
 
-// Temporal radiosity (passes/radiosity.h, TemporalGather; shaders/gi_temporal*.comp).
+// Temporal radiosity (passes/radiosity/temporal_gather.h; shaders/gi_temporal*.comp).
 // gi temporal prep:  counts = (patches, padded count P, history valid, 0), params = (w, change gain, 0, 0)
 // gi temporal:       counts = (patches, block size, first row, first block word of the binding),
 //                    sampling = (Q, seed, frame, first alias entry of the binding),

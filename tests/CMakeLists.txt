@@ -77,10 +77,17 @@ if(TARGET bake)
   set_tests_properties(app.bake PROPERTIES LABELS app TIMEOUT 300)
 endif()
 
-# The accuracy-vs-time sweep on a tiny bake and reference: records with every field the README
-# and the targets use, CSV, HTML report, reference cache.
+# The accuracy-vs-time sweep on a tiny bake and reference: records with every field
+# docs/bench-records.md names, CSV, HTML report, reference cache.
 if(TARGET bench)
   add_test(NAME app.bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/bench.sh $<TARGET_FILE:bench>
     ${CMAKE_BINARY_DIR}/test-app/bench)
   set_tests_properties(app.bench PROPERTIES LABELS app TIMEOUT 300)
+endif()
+
+# The CPU-only programs (the path tracer, the bake) link no Vulkan.
+if(TARGET reference AND TARGET bake)
+  add_test(NAME app.cpu_programs_link_no_vulkan COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/links_no_vulkan.sh
+    $<TARGET_FILE:reference> $<TARGET_FILE:bake>)
+  set_tests_properties(app.cpu_programs_link_no_vulkan PROPERTIES LABELS app)
 endif()

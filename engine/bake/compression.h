@@ -68,7 +68,9 @@ constexpr double kFirstBounceShare = 0.25;
 // the light-weighted error 0.69 -> 0.73 %, but 849 patches more than 10 % off).
 constexpr double kMaxDropBudget = 0.05;
 constexpr double kDefaultDropBudget = 0.0;
-inline bool validDropBudget(double budget) { return budget >= 0 && budget <= kMaxDropBudget; }  // false for NaN
+// The budget is stored as a float (BakeParams::dropBudget), so the top end is float(0.05), a
+// little above 0.05: a budget given as "0.05" is in range. False for NaN.
+inline bool validDropBudget(double budget) { return budget >= 0 && budget <= double(float(kMaxDropBudget)); }
 // Throws bounce::Error, prefixed with `what`, unless validDropBudget(budget).
 void checkDropBudget(double budget, const char* what);
 

@@ -1,6 +1,6 @@
 #pragma once
 // Temporal radiosity (docs/radiosity.md, temporal radiosity): the CPU reference of
-// the "gi temporal" pass (passes/radiosity.h, shaders/gi_temporal*.comp), which estimates the
+// the "gi temporal" pass (passes/radiosity/temporal_gather.h, shaders/gi_temporal*.comp), which estimates the
 // compressed gather H = T B0 from Q samples per patch per frame (alias_table.h) and carries
 // the estimate across frames.
 //

@@ -136,7 +136,7 @@ TEST(BlockFormat, ValidateNamesTheProblem) {
 }
 
 // The GPU layout word by word against the stored one, and against the repacking the gather's
-// upload did before gpuBlockWords() existed (passes/radiosity.cpp).
+// upload did before gpuBlockWords() existed.
 TEST(BlockFormat, GpuLayoutHoldsTheStoredWords) {
   for (const CompressedMatrix& m : sampleMatrices()) {
     const uint32_t B = m.blockSize, W = m.wordsPerBlock(), G = gpuWordsPerBlock(B), codes = B * B / 4;

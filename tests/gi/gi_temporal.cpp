@@ -1,8 +1,9 @@
 // Temporal radiosity (engine/bake/temporal.h, the "gi temporal" pass): the estimator's mean
 // over many frames equals the compressed gather within statistical bounds, its variance falls
 // like 1/Q, zero rows stay zero, results are bit-identical for a seed; the lag after a light
-// jump and the flicker under static light against issue 5's targets; the GPU pass against the
-// CPU reference on a Cornell bake and on a synthetic 70,000-patch matrix.
+// jump and the flicker under static light against the method's targets (docs/radiosity.md:
+// no lag, no flicker); the GPU pass against the CPU reference on a Cornell bake and on a
+// synthetic 70,000-patch matrix, in one binding and in chunks.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Consistency of the engine's direct light with the path-traced reference (issue 4, point 3):
+// Consistency of the engine's direct light with the path-traced reference (docs/testing.md):
 // the same camera, lights and materials, direct light only (forward shading without indirect
 // light; the tracer with maxBounces 0), compared by SSIM on the display images (both HDR
 // images through the same CPU display transform, so only the renderers differ) and on linear

@@ -164,9 +164,7 @@ TEST(CliBakeFlags, Compression) {
 
 TEST(CliBakeFlags, DropBudget) {
   EXPECT_EQ(params({"--drop-budget", "0"}).dropBudget, 0.0f);
-  // The top end as a float: 0.05f is 0.0500000007, above bake::kMaxDropBudget (the engine's
-  // validDropBudget compares the float it stores).
-  EXPECT_EQ(params({"--drop-budget", "0.0499999"}).dropBudget, 0.0499999f);
+  EXPECT_EQ(params({"--drop-budget", "0.05"}).dropBudget, 0.05f);  // the top end, as a float
   for (const char* bad : {"0.051", "-0.001", "nan", "x"})
     EXPECT_EQ(bakeError({"--drop-budget", bad}),
               std::string("--drop-budget ") + bad +
