@@ -74,7 +74,8 @@ void sampleRow(uint B) {
       // The weights w of the row's B entries (alias_table.h): codes and block map.
       precise float S = (0.2126 * abs(scale.x) + 0.7152 * abs(scale.y)) + 0.0722 * abs(scale.z);
       precise float O = (0.2126 * abs(offset.x) + 0.7152 * abs(offset.y)) + 0.0722 * abs(offset.z);
-      uint col0 = blockColumn[block] * B, codeWord = base + BOUNCE_GPU_BLOCK_CODE_WORD + inBlock * BOUNCE_BLOCK_ROW_CODE_WORDS(B);
+      uint col0 = blockColumn[block] * B;
+      uint codeWord = base + BOUNCE_GPU_BLOCK_CODE_WORD + inBlock * BOUNCE_BLOCK_ROW_CODE_WORDS(B);
       uint codes[4];  // the row's B codes (B / 4 words)
       for (uint k = 0u; k < BOUNCE_BLOCK_ROW_CODE_WORDS(B); ++k) codes[k] = blockData[codeWord + k];
       // Two passes without local arrays or breaks (lavapipe runs 8 rows per SIMD group; a

@@ -106,6 +106,9 @@ and settings.
   --csv            the same records as a table (default: the JSON path with .csv)
   --report         an HTML report in DIR: accuracy-vs-time plots per scene with the Pareto
                    front, the images side by side (ours, reference, error) and the table
+
+Ctrl-C stops the sweep and keeps what was measured (the files are rewritten after each
+patch count; exit code 130). Bad options exit with code 2, a scene or bake that fails with 1.
 )";
 }
 

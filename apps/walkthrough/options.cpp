@@ -59,6 +59,9 @@ usage: walkthrough [options]
 
 window keys: W A S D move, Q E down/up, Shift faster, right mouse button + drag to look,
              I toggle indirect light, L / Shift+L move the lights, + / - exposure, Esc quit
+
+Ctrl-C stops a headless run after the current frame (the images and the profile are still
+written). Bad options exit with code 2, a scene, camera path or device that fails with 1.
 )";
 }
 

@@ -37,7 +37,9 @@ BindingLimits bindingLimits(const VkPhysicalDeviceLimits& limits, VkDeviceSize c
   return b;
 }
 
-BindingLimits bindingLimits(const Context& ctx, VkDeviceSize cap) { return bindingLimits(ctx.properties().limits, cap); }
+BindingLimits bindingLimits(const Context& ctx, VkDeviceSize cap) {
+  return bindingLimits(ctx.properties().limits, cap);
+}
 
 UnitLayout storageLayout(const BindingLimits& limits, VkDeviceSize elementBytes,
                          std::function<VkDeviceSize(uint32_t)> start) {

@@ -24,6 +24,13 @@ vk::Buffer rowVectorBuffer(const vk::Context& ctx, uint32_t rows, bool& uniform,
   return zeroedBuffer(ctx, bytes, name, uniform ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : otherwise);
 }
 
+std::vector<vk::UnitChunk> rowGroupChunks(uint32_t n, VkDeviceSize rowBytes, const vk::BindingLimits& limits,
+                                          bool texel, const std::string& what) {
+  auto start = [n, rowBytes](uint32_t group) { return std::min(group * kGroup, n) * rowBytes; };
+  return vk::chunkUnits((n + kGroup - 1) / kGroup,
+                        {texel ? vk::texelLayout(limits, 16, start) : vk::storageLayout(limits, 16, start)}, what);
+}
+
 std::vector<glm::vec3> readVec3(const vk::Buffer& b, uint32_t n) {
   std::vector<glm::vec4> v(n);
   b.download(v.data(), VkDeviceSize(n) * sizeof(glm::vec4));

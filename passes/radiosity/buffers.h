@@ -1,16 +1,20 @@
 #pragma once
 // What the radiosity GI nodes share to make and read their buffers and record their
-// dispatches: uploads into device-local storage buffers, per-patch vec4 vectors, one dispatch. (Their pipelines' bindings come from the shaders themselves:
+// dispatches: uploads into device-local storage buffers, per-patch vec4 vectors, imports, the
+// rows of a chunk, one dispatch. (Their pipelines' bindings come from the shaders themselves:
 // vk::createComputePipeline reflects the SPIR-V.)
 #include <algorithm>
 #include <cstdint>
 #include <initializer_list>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
 
+#include "engine/vk/binding_limits.h"
 #include "engine/vk/pipeline.h"
 #include "engine/vk/resources.h"
+#include "framegraph/graph.h"
 #include "shaders/shared.h"
 
 namespace bounce::passes::gi {
@@ -34,13 +38,34 @@ vk::Buffer uploadBuffer(const vk::Context& ctx, const std::vector<T>& data, cons
                         VkBufferUsageFlags extraUsage = 0) {
   return uploadBuffer(ctx, data.data(), VkDeviceSize(data.size()) * sizeof(T), name, extraUsage);
 }
-vk::Buffer zeroedBuffer(const vk::Context& ctx, VkDeviceSize bytes, const char* name, VkBufferUsageFlags extraUsage = 0);
+vk::Buffer zeroedBuffer(const vk::Context& ctx, VkDeviceSize bytes, const char* name,
+                        VkBufferUsageFlags extraUsage = 0);
 
 // A zeroed vec4-per-row buffer that shaders read as a uniform buffer (all 64 KiB bound) where
 // `rows` fit kUniformVectorRows and the device allows it, else as a storage buffer (with
 // `otherwise`, e.g. texel-buffer use). `uniform` says which.
 vk::Buffer rowVectorBuffer(const vk::Context& ctx, uint32_t rows, bool& uniform, const char* name,
                            VkBufferUsageFlags otherwise = 0);
+
+// A buffer imported into the graph whole, under `name`.
+inline fg::BufferHandle import(fg::Graph& graph, const char* name, const vk::Buffer& b) {
+  return graph.importBuffer(name, b.buffer, {b.size});
+}
+
+// The rows a chunk of units of `unitRows` rows each covers, clipped to `n` rows.
+struct RowRange {
+  uint32_t first = 0, count = 0;
+};
+inline RowRange chunkRows(const vk::UnitChunk& c, uint32_t unitRows, uint32_t n) {
+  const uint32_t first = c.first * unitRows;
+  return {first, std::min((c.first + c.count) * unitRows, n) - first};
+}
+
+// The chunks of a dense matrix of n rows of rowBytes each, in whole groups of kGroup rows (its
+// rows are padded so, so every group starts aligned), bound as storage buffers or (texel)
+// through RGBA32F texel views. Throws bounce::Error naming `what` when one group does not fit.
+std::vector<vk::UnitChunk> rowGroupChunks(uint32_t n, VkDeviceSize rowBytes, const vk::BindingLimits& limits,
+                                          bool texel, const std::string& what);
 
 // The first n vec4 of a buffer, as vec3 (waits for nothing: call after the frame's fence).
 std::vector<glm::vec3> readVec3(const vk::Buffer& b, uint32_t n);

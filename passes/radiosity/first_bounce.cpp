@@ -31,7 +31,7 @@ FirstBounce::FirstBounce(const vk::Context& ctx, const bake::Bake& bake, const v
 }
 
 fg::BufferHandle FirstBounce::importSampleB0(fg::Graph& graph) const {
-  return graph.importBuffer("gi primary radiosity samples", sampleB0_.buffer, {sampleB0_.size});
+  return gi::import(graph, "gi primary radiosity samples", sampleB0_);
 }
 
 std::vector<glm::vec3> FirstBounce::readSampleB0() const {

@@ -35,8 +35,8 @@ InjectPass::Targets InjectPass::addToGraph(fg::Graph& graph, const gpu::FrameUni
                                            const ShadowMapsOutput& shadows, fg::BufferHandle patches,
                                            const Targets& targets) {
   std::memcpy(uniforms_.mapped, &frame, sizeof(frame));
-  const fg::BufferHandle ubo = graph.importBuffer("gi frame uniforms", uniforms_.buffer, {uniforms_.size});
-  const fg::BufferHandle samples = graph.importBuffer("gi samples", samples_.buffer, {samples_.size});
+  const fg::BufferHandle ubo = gi::import(graph, "gi frame uniforms", uniforms_);
+  const fg::BufferHandle samples = gi::import(graph, "gi samples", samples_);
   const bool scaled = targets.x.valid(), perSample = targets.sampleB0.valid();
   struct Inject {
     fg::BufferHandle ubo, patches, samples, b0, columns, x, b0s;

@@ -18,7 +18,8 @@ IterativeBounces::IterativeBounces(const vk::Context& ctx, const bake::SparseMat
     throw Error("radiosity: iterative bounces " + std::to_string(bounces) + " outside 1..16");
   n_ = patches;
   padded_ = gi::paddedRows(n_);
-  if (F.rows != n_ || F.rowStart.size() != size_t(n_) + 1) throw Error("radiosity: the bake's form factors do not match its patches");
+  if (F.rows != n_ || F.rowStart.size() != size_t(n_) + 1)
+    throw Error("radiosity: the bake's form factors do not match its patches");
   limits.requireTexelElements(padded_, "radiosity: the iterative gather's vectors");
   if (sparse_) {
     sparseF_ = SparseRows::formFactors(ctx, F, n_, n_, limits, {"gi form factor rows", "gi form factors"});
@@ -29,11 +30,8 @@ IterativeBounces::IterativeBounces(const vk::Context& ctx, const bake::SparseMat
       for (uint64_t k = F.rowStart[i]; k < F.rowStart[i + 1]; ++k) rows[size_t(i) * padded_ + F.column[k]] = F.value[k];
     // F through texel views of RGBA32F (4 entries a texel), one per chunk of whole 64-row groups.
     denseF_ = gi::uploadBuffer(ctx, rows, "gi form factors", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-    const VkDeviceSize rowBytes = VkDeviceSize(padded_) * 4;
-    denseChunks_ = vk::chunkUnits(
-        (n_ + gi::kGroup - 1) / gi::kGroup,
-        {vk::texelLayout(limits, 16, [&](uint32_t g) { return std::min(g * gi::kGroup, n_) * rowBytes; })},
-        "radiosity: a row of the form factors");
+    denseChunks_ =
+        gi::rowGroupChunks(n_, VkDeviceSize(padded_) * 4, limits, true, "radiosity: a row of the form factors");
     for (const vk::UnitChunk& c : denseChunks_)
       denseViews_.emplace_back(ctx, denseF_.buffer, VK_FORMAT_R32G32B32A32_SFLOAT, c.windows[0].offset,
                                c.windows[0].range);
@@ -53,11 +51,9 @@ VkDeviceSize IterativeBounces::bytes() const {
 
 fg::BufferHandle IterativeBounces::addToGraph(fg::Graph& graph, fg::BufferHandle patches, fg::BufferHandle b0,
                                               fg::BufferHandle h) {
-  const fg::BufferHandle F = sparse_ ? sparseF_.importEntries(graph)
-                                     : graph.importBuffer("gi form factors", denseF_.buffer, {denseF_.size});
+  const fg::BufferHandle F = sparse_ ? sparseF_.importEntries(graph) : gi::import(graph, "gi form factors", denseF_);
   const fg::BufferHandle starts = sparse_ ? sparseF_.importStarts(graph) : fg::BufferHandle{};
-  fg::BufferHandle ping[2] = {graph.importBuffer("gi bounce a", ping_[0].buffer, {ping_[0].size}),
-                              graph.importBuffer("gi bounce b", ping_[1].buffer, {ping_[1].size})};
+  fg::BufferHandle ping[2] = {gi::import(graph, "gi bounce a", ping_[0]), gi::import(graph, "gi bounce b", ping_[1])};
   fg::BufferHandle in = b0;
   for (int k = 0; k < bounces_; ++k) {
     struct Bounce {
@@ -91,16 +87,10 @@ fg::BufferHandle IterativeBounces::addToGraph(fg::Graph& graph, fg::BufferHandle
                 .texelBuffer(first + 2, T, b0View_.view);
             gi::storageBuffers(writes, first + 3, {pc.buffer(d.patches), pc.buffer(d.out), pc.buffer(d.h)});
             gpu::GiPush push{};
-            uint32_t rows = 0;
-            if (sparse_) {
-              rows = c.count;
-              push.counts = glm::uvec4(c.count, c.first, uint32_t(c.windows[0].firstElement), 0);
-            } else {
-              const uint32_t firstRow = c.first * gi::kGroup;
-              rows = std::min((c.first + c.count) * gi::kGroup, n_) - firstRow;
-              push.counts = glm::uvec4(n_, padded_, firstRow, 0);
-            }
-            gi::dispatch(ctx_, pc.cmd, pipeline_, writes, push, gi::groups(rows));
+            const gi::RowRange rows = gi::chunkRows(c, sparse_ ? 1 : gi::kGroup, n_);
+            push.counts = sparse_ ? glm::uvec4(rows.count, rows.first, uint32_t(c.windows[0].firstElement), 0)
+                                  : glm::uvec4(n_, padded_, rows.first, 0);
+            gi::dispatch(ctx_, pc.cmd, pipeline_, writes, push, gi::groups(rows.count));
           }
         });
     out = pass.out;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <span>
 
 #include "engine/error.h"
 #include "engine/vk/context.h"
@@ -31,23 +32,13 @@ MatrixGather::MatrixGather(const vk::Context& ctx, const bake::Bake& bake, const
 
 void MatrixGather::createCompressed(const vk::Context& ctx, const bake::CompressedMatrix& m,
                                     const vk::BindingLimits& limits) {
-  if (const std::string problem = bake::validate(m); !problem.empty())
-    throw Error("radiosity: the bake's compressed matrix: " + problem);
   if (m.n != n_) throw Error("radiosity: the bake's compressed matrix does not match its patches");
-  blockSize_ = m.blockSize;
-  if (blockSize_ == 0 || blockSize_ % kGatherRows != 0)
-    throw Error("radiosity: block size " + std::to_string(blockSize_) + " of the compressed matrix is not a multiple of " +
-                std::to_string(kGatherRows));
-  globalScale_ = m.globalScale;
-  blockRowStart_ = gi::uploadBuffer(ctx, m.blockRowStart, "gi matrix block rows");
-  blockColumn_ = gi::uploadBuffer(ctx, m.blockColumn, "gi matrix block columns");
-  blockData_ = gi::uploadBuffer(ctx, bake::gpuBlockWords(m), "gi matrix blocks", VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-  rowColour_ = gi::uploadBuffer(ctx, m.rowColour, "gi matrix row colours");
   // Padded like B0: the last block's padding columns read factor 0.
   inputRows_ = std::max(padded_, m.blockRows * m.blockSize);
-  std::vector<float> columns(size_t(inputRows_) * 4, 0.0f);
-  std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
-  columnColour_ = gi::uploadBuffer(ctx, columns, "gi matrix column colours");
+  blocks_.emplace(ctx, m, inputRows_, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, "gi matrix",
+                  "radiosity: the bake's compressed matrix");
+  blockSize_ = unitRows_ = m.blockSize;  // 8 or 16 (validated): a multiple of kGatherRows
+  globalScale_ = m.globalScale;
   // x: a uniform buffer where it fits, else read through a texel buffer.
   x_ = gi::rowVectorBuffer(ctx, inputRows_, uniformX_, "gi scaled primary radiosity",
                            VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
@@ -57,21 +48,16 @@ void MatrixGather::createCompressed(const vk::Context& ctx, const bake::Compress
   }
   // Chunks of whole block rows whose data fits one texel view of uvec4.
   const VkDeviceSize blockBytes = VkDeviceSize(bake::gpuWordsPerBlock(m.blockSize)) * 4;
-  for (const vk::UnitChunk& c :
-       vk::chunkUnits(m.blockRows,
-                      {vk::texelLayout(limits, 16, [&](uint32_t br) { return m.blockRowStart[br] * blockBytes; })},
-                      "radiosity: a block row of the matrix")) {
-    Chunk chunk;
-    chunk.firstRow = c.first * blockSize_;
-    chunk.rows = std::min((c.first + c.count) * blockSize_, n_) - chunk.firstRow;
-    chunk.window = c.windows[0];
-    chunks_.push_back(chunk);
-    dataViews_.emplace_back(ctx, blockData_.buffer, VK_FORMAT_R32G32B32A32_UINT, chunk.window.offset,
-                            std::min<VkDeviceSize>(chunk.window.range, blockData_.size - chunk.window.offset));
-  }
-  pipeline_ = vk::createComputePipeline(
-      ctx, uniformX_ ? std::span<const uint32_t>(spv_gi_gather_comp) : std::span<const uint32_t>(spv_gi_gather_wide_comp),
-      "gi gather");
+  chunks_ = vk::chunkUnits(
+      m.blockRows, {vk::texelLayout(limits, 16, [&](uint32_t br) { return m.blockRowStart[br] * blockBytes; })},
+      "radiosity: a block row of the matrix");
+  const vk::Buffer& data = blocks_->data;
+  for (const vk::UnitChunk& c : chunks_)
+    dataViews_.emplace_back(ctx, data.buffer, VK_FORMAT_R32G32B32A32_UINT, c.windows[0].offset,
+                            std::min<VkDeviceSize>(c.windows[0].range, data.size - c.windows[0].offset));
+  const std::span<const uint32_t> spirv = uniformX_ ? std::span<const uint32_t>(spv_gi_gather_comp)
+                                                    : std::span<const uint32_t>(spv_gi_gather_wide_comp);
+  pipeline_ = vk::createComputePipeline(ctx, spirv, "gi gather");
 }
 
 void MatrixGather::createDense(const vk::Context& ctx, const bake::DenseRGB& m, const vk::BindingLimits& limits) {
@@ -83,50 +69,37 @@ void MatrixGather::createDense(const vk::Context& ctx, const bake::DenseRGB& m, 
       std::memcpy(&rows[size_t(i) * padded_], &m.channel[c][size_t(i) * n_], n_ * sizeof(float));
     dense_[c] = gi::uploadBuffer(ctx, rows, c == 0 ? "gi matrix r" : c == 1 ? "gi matrix g" : "gi matrix b");
   }
-  // Storage bindings of whole groups of 64 rows (rows of padded_ floats: offsets stay aligned).
-  const VkDeviceSize rowBytes = VkDeviceSize(padded_) * 4;
-  const uint32_t groupsOfRows = (n_ + gi::kGroup - 1) / gi::kGroup;
-  for (const vk::UnitChunk& c : vk::chunkUnits(
-           groupsOfRows,
-           {vk::storageLayout(limits, 16, [&](uint32_t g) { return std::min(g * gi::kGroup, n_) * rowBytes; })},
-           "radiosity: a row of the dense matrix")) {
-    Chunk chunk;
-    chunk.firstRow = c.first * gi::kGroup;
-    chunk.rows = std::min((c.first + c.count) * gi::kGroup, n_) - chunk.firstRow;
-    chunk.window = c.windows[0];
-    chunks_.push_back(chunk);
-  }
+  unitRows_ = gi::kGroup;
+  chunks_ = gi::rowGroupChunks(n_, VkDeviceSize(padded_) * 4, limits, false, "radiosity: a row of the dense matrix");
   pipeline_ = vk::createComputePipeline(ctx, spv_gi_gather_dense_comp, "gi gather dense");
 }
 
 fg::BufferHandle MatrixGather::importColumnColours(fg::Graph& graph) const {
-  return graph.importBuffer("gi matrix column colours", columnColour_.buffer, {columnColour_.size});
+  return gi::import(graph, "gi matrix column colours", blocks_->columnColour);
 }
 
 fg::BufferHandle MatrixGather::importInput(fg::Graph& graph) const {
-  return graph.importBuffer("gi scaled primary radiosity", x_.buffer, {x_.size});
+  return gi::import(graph, "gi scaled primary radiosity", x_);
 }
 
 VkDeviceSize MatrixGather::bytes() const {
-  return gi::bytesOf({&blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_, &x_, &dense_[0],
-                      &dense_[1], &dense_[2]});
+  return (blocks_ ? blocks_->bytes() : 0) + gi::bytesOf({&x_, &dense_[0], &dense_[1], &dense_[2]});
 }
 
 fg::BufferHandle MatrixGather::addToGraph(fg::Graph& graph, fg::BufferHandle input, fg::BufferHandle h) {
   struct Gather {
     fg::BufferHandle m[3], colour, x, h;
   };
-  auto import = [&](const char* name, const vk::Buffer& b) { return graph.importBuffer(name, b.buffer, {b.size}); };
   fg::BufferHandle m[3], colour;
   if (compressed_) {
-    m[0] = import("gi matrix block rows", blockRowStart_);
-    m[1] = import("gi matrix block columns", blockColumn_);
-    m[2] = import("gi matrix blocks", blockData_);
-    colour = import("gi matrix row colours", rowColour_);
+    m[0] = gi::import(graph, "gi matrix block rows", blocks_->rowStart);
+    m[1] = gi::import(graph, "gi matrix block columns", blocks_->column);
+    m[2] = gi::import(graph, "gi matrix blocks", blocks_->data);
+    colour = gi::import(graph, "gi matrix row colours", blocks_->rowColour);
   } else {
-    m[0] = import("gi matrix r", dense_[0]);
-    m[1] = import("gi matrix g", dense_[1]);
-    m[2] = import("gi matrix b", dense_[2]);
+    m[0] = gi::import(graph, "gi matrix r", dense_[0]);
+    m[1] = gi::import(graph, "gi matrix g", dense_[1]);
+    m[2] = gi::import(graph, "gi matrix b", dense_[2]);
   }
   const auto& gather = graph.addPass<Gather>(
       "gi gather",
@@ -142,25 +115,29 @@ fg::BufferHandle MatrixGather::addToGraph(fg::Graph& graph, fg::BufferHandle inp
       [this](const Gather& d, fg::PassContext& pc) {
         const VkDescriptorType S = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, T = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
         for (size_t i = 0; i < chunks_.size(); ++i) {
-          const Chunk& c = chunks_[i];
+          const vk::BindingWindow& window = chunks_[i].windows[0];
+          const gi::RowRange rows = gi::chunkRows(chunks_[i], unitRows_, n_);
           vk::DescriptorWrites w;
           gpu::GiPush push{};
+          uint32_t groups = 0;
           if (compressed_) {
             w.buffer(0, S, pc.buffer(d.m[0])).buffer(1, S, pc.buffer(d.m[1])).texelBuffer(2, T, dataViews_[i].view);
             if (uniformX_) w.buffer(3, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, pc.buffer(d.x));
             else w.texelBuffer(3, T, xView_.view);  // d.x's buffer
             w.buffer(5, S, pc.buffer(d.colour));
-            push.counts = glm::uvec4(n_, blockSize_, c.firstRow, uint32_t(c.window.firstElement));
+            push.counts = glm::uvec4(n_, blockSize_, rows.first, uint32_t(window.firstElement));
+            // kGatherRows rows of one block row per invocation.
+            const uint32_t invocations = (rows.count + blockSize_ - 1) / blockSize_ * (blockSize_ / kGatherRows);
+            groups = (invocations + kGatherGroup - 1) / kGatherGroup;
           } else {
-            for (uint32_t k = 0; k < 3; ++k) w.buffer(k, S, pc.buffer(d.m[k]), c.window.offset, c.window.range);
+            for (uint32_t k = 0; k < 3; ++k) w.buffer(k, S, pc.buffer(d.m[k]), window.offset, window.range);
             w.buffer(3, S, pc.buffer(d.x));
-            push.counts = glm::uvec4(n_, padded_, c.firstRow, 0);
+            push.counts = glm::uvec4(n_, padded_, rows.first, 0);
+            groups = gi::groups(rows.count);
           }
           w.buffer(4, S, pc.buffer(d.h));
           push.scale = glm::vec4(globalScale_, 0, 0, 0);
-          const uint32_t invocations = (c.rows + blockSize_ - 1) / blockSize_ * (blockSize_ / kGatherRows);
-          gi::dispatch(ctx_, pc.cmd, pipeline_, w, push,
-                       compressed_ ? (invocations + kGatherGroup - 1) / kGatherGroup : gi::groups(c.rows));
+          gi::dispatch(ctx_, pc.cmd, pipeline_, w, push, groups);
         }
       });
   return gather.h;

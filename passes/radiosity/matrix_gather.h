@@ -7,6 +7,7 @@
 //   dense fp32 (gi_gather_dense.comp): one matrix per channel, rows padded to 64, read from
 //     storage bindings of whole 64-row groups
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "engine/bake/bake.h"
@@ -14,6 +15,7 @@
 #include "engine/vk/pipeline.h"
 #include "engine/vk/resources.h"
 #include "framegraph/graph.h"
+#include "passes/radiosity/block_matrix.h"
 
 namespace bounce::passes {
 
@@ -43,15 +45,13 @@ class MatrixGather {
   uint32_t n_ = 0, padded_ = 0, inputRows_ = 0, blockSize_ = 0;
   float globalScale_ = 1;
   vk::Pipeline pipeline_;
-  struct Chunk {
-    uint32_t firstRow = 0, rows = 0;
-    vk::BindingWindow window;  // of the block data (compressed) or of each channel's rows (dense)
-  };
-  std::vector<Chunk> chunks_;
-  // Compressed: block rows, block columns, block data (GPU layout) with a view per chunk, the
-  // row and column colour factors, x.
-  vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_, x_;
+  // Units of unitRows_ rows (block rows, or groups of 64 rows); windows: the block data's, or
+  // each channel's rows.
+  std::vector<vk::UnitChunk> chunks_;
+  uint32_t unitRows_ = 0;
+  std::optional<GpuBlockMatrix> blocks_;    // compressed, with a view of its data per chunk
   std::vector<vk::BufferView> dataViews_;
+  vk::Buffer x_;          // compressed: x = B0 * column colours
   vk::BufferView xView_;  // where x does not fit a uniform buffer
   vk::Buffer dense_[3];   // dense: r, g, b rows
 };

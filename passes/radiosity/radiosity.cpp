@@ -78,11 +78,10 @@ RadiosityPasses::~RadiosityPasses() = default;
 
 fg::BufferHandle RadiosityPasses::addToGraph(fg::Graph& graph, const gpu::FrameUniforms& frame,
                                              const ShadowMapsOutput& shadows, fg::BufferHandle vertexIndirect) {
-  auto import = [&](const char* name, const vk::Buffer& b) { return graph.importBuffer(name, b.buffer, {b.size}); };
-  const fg::BufferHandle patches = import("gi patches", patches_);
-  fg::BufferHandle h = import("gi patch irradiance", irradiance_);
+  const fg::BufferHandle patches = gi::import(graph, "gi patches", patches_);
+  fg::BufferHandle h = gi::import(graph, "gi patch irradiance", irradiance_);
   InjectPass::Targets in;
-  in.b0 = import("gi primary radiosity", primary_);
+  in.b0 = gi::import(graph, "gi primary radiosity", primary_);
   if (gather_ && gather_->compressed()) {
     in.columnColours = gather_->importColumnColours(graph);
     in.x = gather_->importInput(graph);

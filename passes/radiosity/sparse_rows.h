@@ -26,7 +26,7 @@ class SparseRows {
   };
   // rowStart: rows + 1 offsets (in entries) into `words`. Throws bounce::Error naming the
   // entries when a row does not fit one texel view or the offsets exceed 32 bits.
-  SparseRows(const vk::Context& ctx, const std::vector<uint64_t>& rowStart, const std::vector<uint32_t>& words,
+  SparseRows(const vk::Context& ctx, const std::vector<uint64_t>& rowStart, std::vector<uint32_t> words,
              uint32_t wordsPerEntry, const vk::BindingLimits& limits, Names names);
   // F's (or its sender-sample columns') non-zeros as (column, value bits), after checking that
   // the matrix is consistent with `rows` rows and at most `maxColumns` columns.

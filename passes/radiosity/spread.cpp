@@ -1,5 +1,6 @@
 #include "passes/radiosity/spread.h"
 
+#include <span>
 #include <string>
 
 #include "engine/error.h"
@@ -26,13 +27,13 @@ SpreadPass::SpreadPass(const vk::Context& ctx, const bake::PatchSet& ps, bool hU
     }
   }
   weights_ = gi::uploadBuffer(ctx, weights, "gi vertex weights");
-  pipeline_ = vk::createComputePipeline(
-      ctx, hUniform_ ? std::span<const uint32_t>(spv_gi_spread_comp) : std::span<const uint32_t>(spv_gi_spread_wide_comp),
-      "gi spread");
+  const std::span<const uint32_t> spirv = hUniform_ ? std::span<const uint32_t>(spv_gi_spread_comp)
+                                                    : std::span<const uint32_t>(spv_gi_spread_wide_comp);
+  pipeline_ = vk::createComputePipeline(ctx, spirv, "gi spread");
 }
 
 fg::BufferHandle SpreadPass::addToGraph(fg::Graph& graph, fg::BufferHandle h, fg::BufferHandle vertexIndirect) {
-  const fg::BufferHandle weights = graph.importBuffer("gi vertex weights", weights_.buffer, {weights_.size});
+  const fg::BufferHandle weights = gi::import(graph, "gi vertex weights", weights_);
   struct Spread {
     fg::BufferHandle weights, h, out;
   };

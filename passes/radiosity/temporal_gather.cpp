@@ -22,13 +22,7 @@ TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMat
   blockSize_ = m.blockSize;
   globalScale_ = m.globalScale;
   padded_ = std::max(gi::paddedRows(n_), m.blockRows * m.blockSize);
-  blockRowStart_ = gi::uploadBuffer(ctx, m.blockRowStart, "gi temporal block rows");
-  blockColumn_ = gi::uploadBuffer(ctx, m.blockColumn, "gi temporal block columns");
-  blockData_ = gi::uploadBuffer(ctx, bake::gpuBlockWords(m), "gi temporal blocks");
-  rowColour_ = gi::uploadBuffer(ctx, m.rowColour, "gi temporal row colours");
-  std::vector<float> columns(size_t(padded_) * 4, 0.0f);  // padding columns weigh 0
-  std::copy(m.columnColour.begin(), m.columnColour.end(), columns.begin());
-  columnColour_ = gi::uploadBuffer(ctx, columns, "gi temporal column colours");
+  blocks_ = std::make_unique<GpuBlockMatrix>(ctx, m, padded_, 0, "gi temporal", "temporal GI: the compressed matrix");
   rowWeight_ = gi::uploadBuffer(ctx, tables.rowWeight, "gi temporal row weights");
   tables_ = gi::uploadBuffer(ctx, tables.entries, "gi temporal alias tables");
   gathered_ = gi::zeroedBuffer(ctx, VkDeviceSize(padded_) * 16, "gi temporal y");
@@ -55,8 +49,7 @@ TemporalGather::TemporalGather(const vk::Context& ctx, const bake::CompressedMat
 TemporalGather::~TemporalGather() = default;
 
 VkDeviceSize TemporalGather::bytes() const {
-  const VkDeviceSize total = gi::bytesOf({&blockRowStart_, &blockColumn_, &blockData_, &rowColour_, &columnColour_,
-                                          &rowWeight_, &tables_, &gathered_});
+  const VkDeviceSize total = blocks_->bytes() + gi::bytesOf({&rowWeight_, &tables_, &gathered_});
   // The history: two copies each of B0 (with the control) and H.
   return total + 2 * (VkDeviceSize(padded_ + 1) * 16 + VkDeviceSize(padded_) * 16);
 }
@@ -68,9 +61,8 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
   const fg::HistoryBuffer hist = graph.useHistory(*history_, "gi temporal irradiance", {VkDeviceSize(padded_) * 16});
   const bool valid = state.valid && hist.valid;
   const uint32_t frame = frame_++;
-  auto import = [&](const char* name, const vk::Buffer& b) { return graph.importBuffer(name, b.buffer, {b.size}); };
 
-  const fg::BufferHandle columnColour = import("gi temporal column colours", columnColour_);
+  const fg::BufferHandle columnColour = gi::import(graph, "gi temporal column colours", blocks_->columnColour);
   struct Prep {
     fg::BufferHandle b0, previous, current, y, columnColour;
   };
@@ -80,7 +72,7 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
         d.b0 = b.read(b0, fg::Access::StorageReadCompute);
         d.previous = b.read(state.previous, fg::Access::StorageReadCompute);
         d.current = b.write(state.current, fg::Access::StorageWriteCompute);
-        d.y = b.write(import("gi temporal y", gathered_), fg::Access::StorageWriteCompute);
+        d.y = b.write(gi::import(graph, "gi temporal y", gathered_), fg::Access::StorageWriteCompute);
         d.columnColour = b.read(columnColour, fg::Access::StorageReadCompute);
       },
       [this, valid](const Prep& d, fg::PassContext& pc) {
@@ -96,12 +88,12 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
   struct Sample {
     fg::BufferHandle rowStart, column, data, rowColour, rowWeight, tables, y, state, previous, current, h;
   };
-  const fg::BufferHandle rowStart = import("gi temporal block rows", blockRowStart_),
-                         column = import("gi temporal block columns", blockColumn_),
-                         data = import("gi temporal blocks", blockData_),
-                         rowColour = import("gi temporal row colours", rowColour_),
-                         rowWeight = import("gi temporal row weights", rowWeight_),
-                         tables = import("gi temporal alias tables", tables_);
+  const fg::BufferHandle rowStart = gi::import(graph, "gi temporal block rows", blocks_->rowStart),
+                         column = gi::import(graph, "gi temporal block columns", blocks_->column),
+                         data = gi::import(graph, "gi temporal blocks", blocks_->data),
+                         rowColour = gi::import(graph, "gi temporal row colours", blocks_->rowColour),
+                         rowWeight = gi::import(graph, "gi temporal row weights", rowWeight_),
+                         tables = gi::import(graph, "gi temporal alias tables", tables_);
   const auto& sample = graph.addPass<Sample>(
       "gi temporal",
       [&](fg::PassBuilder& b, Sample& d) {
@@ -130,12 +122,12 @@ fg::BufferHandle TemporalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b
           gi::storageBuffers(w, 6, {pc.buffer(d.y), pc.buffer(d.state), pc.buffer(d.previous), pc.buffer(d.current),
                                     pc.buffer(d.h)});
           gpu::GiTemporalPush push{};
-          const uint32_t firstRow = c.first * blockSize_, rows = std::min((c.first + c.count) * blockSize_, n_) - firstRow;
-          push.counts = glm::uvec4(n_, blockSize_, firstRow, uint32_t(data.firstElement));
+          const gi::RowRange rows = gi::chunkRows(c, blockSize_, n_);
+          push.counts = glm::uvec4(n_, blockSize_, rows.first, uint32_t(data.firstElement));
           push.sampling = glm::uvec4(options_.samples, options_.seed, frame, uint32_t(table.firstElement));
           push.extra = glm::uvec4(padded_, valid ? 1u : 0u, 0, 0);
           push.params = glm::vec4(globalScale_, 0, 0, 0);
-          gi::dispatch(ctx_, pc.cmd, sample_, w, push, gi::groups(rows));
+          gi::dispatch(ctx_, pc.cmd, sample_, w, push, gi::groups(rows.count));
         }
       });
   return sample.h;

@@ -19,6 +19,7 @@
 #include "engine/vk/pipeline.h"
 #include "engine/vk/resources.h"
 #include "framegraph/graph.h"
+#include "passes/radiosity/block_matrix.h"
 
 namespace bounce::passes {
 
@@ -52,7 +53,8 @@ class TemporalGather {
   uint32_t n_ = 0, padded_ = 0, blockSize_ = 0, frame_ = 0;
   float globalScale_ = 1;
   vk::Pipeline prep_, sample_;
-  vk::Buffer blockRowStart_, blockColumn_, blockData_, rowColour_, columnColour_, rowWeight_, tables_, gathered_;
+  std::unique_ptr<GpuBlockMatrix> blocks_;
+  vk::Buffer rowWeight_, tables_, gathered_;
   std::vector<vk::UnitChunk> chunks_;  // block rows; windows: block data, alias entries
   std::unique_ptr<fg::HistoryStore> history_;
 };

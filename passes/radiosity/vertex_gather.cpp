@@ -30,7 +30,8 @@ VertexGather::VertexGather(const vk::Context& ctx, const bake::Bake& bake, const
     const uint32_t count = uint32_t(std::lround(double(G.value[k]) * rays));
     entries[k] = G.column[k] | (std::min(count, bake::kMaxVertexGatherRays) << bake::kVertexGatherPatchBits);
   }
-  rows_ = SparseRows(ctx, G.rowStart, entries, 1, limits, {"gi vertex gather rows", "gi vertex gather entries"});
+  rows_ = SparseRows(ctx, G.rowStart, std::move(entries), 1, limits,
+                     {"gi vertex gather rows", "gi vertex gather entries"});
   scale_ = 1.0f / float(rays);
   limits.requireTexelElements(padded_, "radiosity: the vertex gather's patch radiosity");
   radiosity_ = gi::zeroedBuffer(ctx, VkDeviceSize(padded_) * 16, "gi patch radiosity",
@@ -46,7 +47,7 @@ fg::BufferHandle VertexGather::addToGraph(fg::Graph& graph, fg::BufferHandle b0,
   struct Radiosity {
     fg::BufferHandle b0, h, patches, out;
   };
-  const fg::BufferHandle radiosity = graph.importBuffer("gi patch radiosity", radiosity_.buffer, {radiosity_.size});
+  const fg::BufferHandle radiosity = gi::import(graph, "gi patch radiosity", radiosity_);
   const auto& rad = graph.addPass<Radiosity>(
       "gi radiosity",
       [&](fg::PassBuilder& b, Radiosity& d) {

@@ -216,10 +216,11 @@ TEST(GiTemporal, ControlLaw) {
   EXPECT_FLOAT_EQ(bake::primaryChange(b, b), 0.0f);
 }
 
-// Issue 5's targets on the CPU estimator (what the renderer runs): after a light jump the
-// error is within 2x of its steady-state error within 4 frames; under static light the pass
-// stops after settleFrames() frames, so the indirect light does not change at all; if it is
-// forced to keep running (a = 1 - w), its frame-to-frame change is reported.
+// The method's targets (docs/radiosity.md: no lag, no flicker) on the CPU estimator (what the
+// renderer runs): after a light jump the error is within 2x of its steady-state error within
+// 4 frames; under static light the pass stops after settleFrames() frames, so the indirect
+// light does not change at all; if it is forced to keep running (a = 1 - w), its
+// frame-to-frame change is reported.
 TEST(GiTemporal, LagAfterJumpAndFlickerUnderStaticLight) {
   const Synthetic& s = synthetic();
   const std::vector<glm::vec3> before = randomPrimary(s.m.n, 8), after = randomPrimary(s.m.n, 9, 2.0f);
@@ -439,7 +440,7 @@ TEST_F(GiTemporalGpu, RunsUntilSettledThenStops) {
   EXPECT_FALSE(ran());
 }
 
-// Issue 5's targets on the GPU with the Cornell Box: error (light-weighted, against the
+// The method's targets on the GPU with the Cornell Box: error (light-weighted, against the
 // compressed gather of the same B0) after the light jumps vs its steady state, and the
 // frame-to-frame change of the indirect light under static light (the pass stopped: zero;
 // forced to keep running at a = 1 - w: reported).

@@ -60,6 +60,7 @@ TEST_F(Sponza, TrianglesMaterialsTextures) {
   RecordProperty("zero_area_dropped", std::to_string(s.droppedDegenerateTriangles));
 }
 
+// The bounding box Sponza's own README (../shared/content/sponza/README.md) states.
 TEST_F(Sponza, BoundsMatchTheReadme) {
   const Bounds& b = sponza().scene.bounds;
   const glm::vec3 min(-1920.946f, -126.442f, -1182.807f), max(1799.908f, 1429.433f, 1105.426f);
