@@ -25,8 +25,11 @@ bounce_engine_module(metrics glm::glm bounce_engine_image)
 bounce_engine_module(pathtrace bounce_engine_scene bounce_engine_camera bounce_engine_image embree TBB::tbb)
 bounce_engine_module(bake bounce_engine_scene embree TBB::tbb bounce_opensubdiv
   PkgConfig::OPENBLAS PkgConfig::LAPACKE)
+# The local matrix's CPU side: the scene-wide patch store, the local set, the exact updates of
+# the local operator (docs/radiosity.md, "The local matrix").
+bounce_engine_module(local bounce_engine_bake PkgConfig::OPENBLAS PkgConfig::LAPACKE Threads::Threads)
 
 add_library(bounce_engine INTERFACE)
 target_link_libraries(bounce_engine INTERFACE
   bounce_engine_vk bounce_engine_image bounce_engine_scene bounce_engine_colour
-  bounce_engine_profile bounce_engine_camera bounce_engine_render bounce_engine_bake bounce_engine_metrics bounce_engine_pathtrace bounce_framegraph Threads::Threads)
+  bounce_engine_profile bounce_engine_camera bounce_engine_render bounce_engine_bake bounce_engine_local bounce_engine_metrics bounce_engine_pathtrace bounce_framegraph Threads::Threads)
