@@ -9,6 +9,7 @@
 #include "engine/camera/scene_view.h"
 #include "engine/bake/bake_scene.h"
 #include "passes/renderer.h"
+#include "tests/support/furnace_box.h"
 #include "tests/support/vulkan_test.h"
 
 using namespace bounce;
@@ -16,40 +17,6 @@ using namespace bounce;
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-// A closed cube of side `size` seen from inside: 6 quads, normals inward, one material of
-// albedo rho emitting radiance e/pi (radiosity e).
-scene::Scene furnaceBox(float size, float rho, float e) {
-  scene::Scene s;
-  scene::Material m;
-  m.name = "furnace";
-  m.baseColorFactor = glm::vec4(rho, rho, rho, 1);
-  m.meanAlbedo = glm::vec3(rho);
-  m.emissive = glm::vec3(e / float(kPi));
-  s.materials.push_back(m);
-  const glm::vec3 c[8] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-  // Faces as corner indices, counter-clockwise seen from inside.
-  const int faces[6][4] = {{0, 1, 2, 3}, {5, 4, 7, 6}, {4, 0, 3, 7}, {1, 5, 6, 2}, {4, 5, 1, 0}, {3, 2, 6, 7}};
-  for (int f = 0; f < 6; ++f) {
-    const glm::vec3 a = c[faces[f][0]], b = c[faces[f][1]], d = c[faces[f][3]];
-    const glm::vec3 n = glm::normalize(glm::cross(b - a, d - a));
-    const uint32_t base = uint32_t(s.vertices.size());
-    for (int k = 0; k < 4; ++k) s.vertices.push_back({c[faces[f][k]] * size, n, glm::vec2(0)});
-    scene::Primitive p;
-    p.firstIndex = uint32_t(s.indices.size());
-    for (uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) s.indices.push_back(base + i);
-    p.indexCount = 6;
-    p.name = "face" + std::to_string(f);
-    s.primitives.push_back(p);
-  }
-  for (const scene::Vertex& v : s.vertices) s.bounds.extend(v.position);
-  // A camera inside, looking at a face.
-  scene::Camera cam;
-  cam.position = glm::vec3(0.5f * size);
-  cam.forward = {0, 0, 1};
-  s.cameras.push_back(cam);
-  return s;
-}
 
 struct Result {
   std::vector<glm::vec3> b0, h;
@@ -90,7 +57,7 @@ class GiStability : public test::VulkanTest {};
 TEST_F(GiStability, FurnaceBoxMatchesAnalyticRadiosity) {
   const float e = 1.0f;
   for (float rho : {0.5f, 0.9f, 0.99f, 0.999f}) {
-    const scene::Scene box = furnaceBox(1.0f, rho, e);
+    const scene::Scene box = test::furnaceBox(1.0f, rho, e);
     for (int K : {bake::kInfiniteBounces, 1, 3, 8}) {
       const Result r = runGi(ctx(), box, K, bake::Compression::None);
       ASSERT_TRUE(finite(r.h));
@@ -120,7 +87,7 @@ TEST_F(GiStability, FurnaceVertexGatherIsTheUniformRadiosity) {
     params.vertexGather.rays = 64;
     params.compression = bake::Compression::Block16;
     scene::Scene render;
-    const bake::Bake b = bake::bakeScene(furnaceBox(size, rho, e), params, &render);
+    const bake::Bake b = bake::bakeScene(test::furnaceBox(size, rho, e), params, &render);
     ASSERT_EQ(b.vertexGather.rows, render.vertices.size());
     for (uint32_t v = 0; v < b.vertexGather.rows; ++v) ASSERT_NEAR(b.vertexGather.rowSum(v), 1.0, 1e-6) << v;
     passes::Renderer renderer(ctx(), render, {}, &b);
@@ -144,13 +111,13 @@ TEST_F(GiStability, FurnaceVertexGatherIsTheUniformRadiosity) {
 }
 
 TEST_F(GiStability, FurnaceRowSumsAreOne) {
-  const Result r = runGi(ctx(), furnaceBox(1.0f, 0.5f, 1.0f), 1, bake::Compression::None);
+  const Result r = runGi(ctx(), test::furnaceBox(1.0f, 0.5f, 1.0f), 1, bake::Compression::None);
   EXPECT_NEAR(r.bake.formFactorStats.rowSumMin, 1.0, 1e-6);
   EXPECT_NEAR(r.bake.formFactorStats.rowSumMax, 1.0, 1e-6);
 }
 
 TEST_F(GiStability, ZeroAlbedoGivesOneBounceOfEmissionOnly) {
-  const Result r = runGi(ctx(), furnaceBox(1.0f, 0.0f, 1.0f), bake::kInfiniteBounces, bake::Compression::Block16);
+  const Result r = runGi(ctx(), test::furnaceBox(1.0f, 0.0f, 1.0f), bake::kInfiniteBounces, bake::Compression::Block16);
   ASSERT_TRUE(finite(r.h));
   for (size_t i = 0; i < r.h.size(); ++i) {
     EXPECT_NEAR(r.b0[i].x, 1.0, 1e-6);
@@ -161,7 +128,7 @@ TEST_F(GiStability, ZeroAlbedoGivesOneBounceOfEmissionOnly) {
 // Micrometre to kilometre boxes (patches from ~1e-7 to ~1e3 units): the same radiosity.
 TEST_F(GiStability, ExtremeScalesStayFiniteAndCorrect) {
   for (float size : {1e-6f, 1e-3f, 1e3f, 1e5f}) {
-    const Result r = runGi(ctx(), furnaceBox(size, 0.9f, 1.0f), bake::kInfiniteBounces, bake::Compression::None);
+    const Result r = runGi(ctx(), test::furnaceBox(size, 0.9f, 1.0f), bake::kInfiniteBounces, bake::Compression::None);
     ASSERT_TRUE(finite(r.h)) << size;
     double worst = 0;
     for (size_t i = 0; i < r.h.size(); ++i) worst = std::max(worst, std::abs((1.0 + 0.9 * r.h[i].x) / 10.0 - 1.0));
