@@ -86,44 +86,53 @@ void LocalOperator::add(const std::vector<EnteringPatch>& patches) {
   std::vector<uint32_t> slots;
   for (const EnteringPatch& p : patches) slots.push_back(p.slot);
   const std::vector<int> entering = indexOf(slots, capacity_);
-  // All three channels first, so that a singular system changes nothing.
-  Matrix next[3];
+  // Per channel: U = R X_AP, V = X_PA R and the k x k Schur complement S, checked for every
+  // channel before R changes. The couplings go dense into X_AP and X_PA: BLAS on the dense
+  // products beat sparse gathers at the densities of a local set (measured at 4096 slots and
+  // 256 entries per row: the same time, with simpler code).
+  struct Update {
+    Matrix u, v, s;  // C x k, k x C, k x k (S^-1 once inverted)
+  };
+  Update up[3];
   for (int c = 0; c < 3; ++c) {
-    // X_AP (C x k), X_PA (C-wide rows, k of them), X_PP (k x k).
-    Matrix xc(size_t(C) * k, 0.0), xr(size_t(k) * C, 0.0), s(size_t(k) * k, 0.0);
+    Update& d = up[c];
+    Matrix xc(size_t(C) * k, 0.0), xr(size_t(k) * C, 0.0);
+    d.s.assign(size_t(k) * k, 0.0);
     for (int j = 0; j < k; ++j) {
       const EnteringPatch& p = patches[j];
       for (const Coupling& e : p.column) xc[size_t(e.slot) * k + j] += double(albedo_[e.slot][c]) * e.value;
       for (const Coupling& e : p.row) {
         const double x = double(p.albedo[c]) * e.value;
-        if (entering[e.slot] >= 0) s[size_t(j) * k + entering[e.slot]] -= x;  // -X_PP
+        if (entering[e.slot] >= 0) d.s[size_t(j) * k + entering[e.slot]] -= x;  // -X_PP
         else xr[size_t(j) * C + e.slot] += x;
       }
-      s[size_t(j) * k + j] += 1.0;
+      d.s[size_t(j) * k + j] += 1.0;
     }
-    const Matrix& r = r_[c];
-    Matrix u(size_t(C) * k), v(size_t(k) * C);
-    gemm(C, k, C, 1.0, r.data(), xc.data(), 0.0, u.data());   // U = R X_AP
-    gemm(k, C, C, 1.0, xr.data(), r.data(), 0.0, v.data());   // V = X_PA R
-    gemm(k, k, C, -1.0, xr.data(), u.data(), 1.0, s.data());  // S = I - X_PP - X_PA R X_AP
-    if (!invert(s, k))
+    d.u.resize(size_t(C) * k);
+    d.v.resize(size_t(k) * C);
+    gemm(C, k, C, 1.0, r_[c].data(), xc.data(), 0.0, d.u.data());  // U = R X_AP
+    gemm(k, C, C, 1.0, xr.data(), r_[c].data(), 0.0, d.v.data());  // V = X_PA R
+    gemm(k, k, C, -1.0, xr.data(), d.u.data(), 1.0, d.s.data());   // S = I - X_PP - X_PA R X_AP
+    if (!invert(d.s, k))
       throw Error("local operator: I - X is singular once slots are added (a closed set of albedo 1?)");
+  }
+  for (int c = 0; c < 3; ++c) {
+    Update& d = up[c];
+    Matrix& r = r_[c];
     Matrix w(size_t(k) * C), z(size_t(C) * k);
-    gemm(k, C, k, 1.0, s.data(), v.data(), 0.0, w.data());  // W = S^-1 V: R_PA
-    gemm(C, k, k, 1.0, u.data(), s.data(), 0.0, z.data());  // Z = U S^-1: R_AP
-    next[c] = r;
+    gemm(k, C, k, 1.0, d.s.data(), d.v.data(), 0.0, w.data());  // W = S^-1 V: R_PA
+    gemm(C, k, k, 1.0, d.u.data(), d.s.data(), 0.0, z.data());  // Z = U S^-1: R_AP
     // U's entering rows and V's entering columns are zero (R is identity there), so the
     // rank-k update leaves P's rows and columns as they were; they are set below.
-    gemm(C, C, k, 1.0, u.data(), w.data(), 1.0, next[c].data());
+    gemm(C, C, k, 1.0, d.u.data(), w.data(), 1.0, r.data());
     for (int j = 0; j < k; ++j)
       for (int i = 0; i < C; ++i) {
-        next[c][size_t(i) * C + slots[j]] = z[size_t(i) * k + j];
-        next[c][size_t(slots[j]) * C + i] = w[size_t(j) * C + i];
+        r[size_t(i) * C + slots[j]] = z[size_t(i) * k + j];
+        r[size_t(slots[j]) * C + i] = w[size_t(j) * C + i];
       }
     for (int j = 0; j < k; ++j)  // after the rows and columns, which hold zeros there
-      for (int m = 0; m < k; ++m) next[c][size_t(slots[j]) * C + slots[m]] = s[size_t(j) * k + m];
+      for (int m = 0; m < k; ++m) r[size_t(slots[j]) * C + slots[m]] = d.s[size_t(j) * k + m];
   }
-  for (int c = 0; c < 3; ++c) r_[c] = std::move(next[c]);
   for (const EnteringPatch& p : patches) {
     rows_[p.slot] = p.row;
     albedo_[p.slot] = p.albedo;
@@ -142,26 +151,27 @@ void LocalOperator::remove(const std::vector<uint32_t>& slots) {
     leaving[s] = 1;
   }
   const int C = int(capacity_), k = int(slots.size());
-  Matrix next[3];
+  // R_PP^-1 of every channel first, so that a failure changes nothing.
+  Matrix rpp[3];
   for (int c = 0; c < 3; ++c) {
-    const Matrix& r = r_[c];
-    Matrix rpp(size_t(k) * k), rpa(size_t(k) * C), rap(size_t(C) * k);
-    for (int j = 0; j < k; ++j) {
-      for (int m = 0; m < k; ++m) rpp[size_t(j) * k + m] = r[size_t(slots[j]) * C + slots[m]];
-      for (int i = 0; i < C; ++i) {
-        rpa[size_t(j) * C + i] = r[size_t(slots[j]) * C + i];
-        rap[size_t(i) * k + j] = r[size_t(i) * C + slots[j]];
-      }
-    }
-    if (!invert(rpp, k)) throw Error("local operator: the leaving slots' block of R is singular");
-    Matrix y(size_t(k) * C);
-    gemm(k, C, k, 1.0, rpp.data(), rpa.data(), 0.0, y.data());  // R_PP^-1 R_PA
-    next[c] = r;
-    gemm(C, C, k, -1.0, rap.data(), y.data(), 1.0, next[c].data());
-    for (uint32_t p : slots)
-      for (int i = 0; i < C; ++i) next[c][size_t(p) * C + i] = next[c][size_t(i) * C + p] = i == int(p) ? 1.0 : 0.0;
+    rpp[c].resize(size_t(k) * k);
+    for (int j = 0; j < k; ++j)
+      for (int m = 0; m < k; ++m) rpp[c][size_t(j) * k + m] = r_[c][size_t(slots[j]) * C + slots[m]];
+    if (!invert(rpp[c], k)) throw Error("local operator: the leaving slots' block of R is singular");
   }
-  for (int c = 0; c < 3; ++c) r_[c] = std::move(next[c]);
+  for (int c = 0; c < 3; ++c) {
+    Matrix& r = r_[c];
+    Matrix rpa(size_t(k) * C), rap(size_t(C) * k);
+    for (int j = 0; j < k; ++j) {
+      std::copy_n(r.data() + size_t(slots[j]) * C, C, rpa.data() + size_t(j) * C);
+      for (int i = 0; i < C; ++i) rap[size_t(i) * k + j] = r[size_t(i) * C + slots[j]];
+    }
+    Matrix y(size_t(k) * C);
+    gemm(k, C, k, 1.0, rpp[c].data(), rpa.data(), 0.0, y.data());  // R_PP^-1 R_PA
+    gemm(C, C, k, -1.0, rap.data(), y.data(), 1.0, r.data());       // R_AA -= R_AP R_PP^-1 R_PA
+    for (uint32_t p : slots)
+      for (int i = 0; i < C; ++i) r[size_t(p) * C + i] = r[size_t(i) * C + p] = i == int(p) ? 1.0 : 0.0;
+  }
   for (uint32_t p : slots) {
     rows_[p].clear();
     albedo_[p] = glm::vec3(0);
