@@ -94,6 +94,15 @@ void LocalMatrix::apply(const SetChange& change) {
   }
 }
 
+std::vector<std::pair<uint32_t, float>> LocalMatrix::outsideRow(uint32_t slot) const {
+  std::vector<std::pair<uint32_t, float>> out;
+  if (slot >= patchIn_.size() || patchIn_[slot] < 0) return out;
+  const RowView row = rows_(uint32_t(patchIn_[slot]));
+  for (size_t m = 0; m < row.columns.size(); ++m)
+    if (slot_[row.columns[m]] < 0) out.push_back({row.columns[m], row.values[m]});
+  return out;
+}
+
 std::vector<glm::dvec3> LocalMatrix::irradiance(std::span<const glm::vec3> b0, bool boundary) {
   const uint32_t n = patchCount(), C = op_.capacity();
   if (b0.size() != n)

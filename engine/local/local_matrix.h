@@ -53,7 +53,12 @@ class LocalMatrix {
   // without it, as if the outside were black).
   std::vector<glm::dvec3> irradiance(std::span<const glm::vec3> b0, bool boundary = true);
 
+  // The part of the member in `slot`'s form-factor row toward patches outside the set (what
+  // the boundary term g sums over): (patch, F) pairs.
+  std::vector<std::pair<uint32_t, float>> outsideRow(uint32_t slot) const;
+
   int slotOf(uint32_t patch) const { return slot_[patch]; }  // -1 outside the set
+  int patchIn(uint32_t slot) const { return patchIn_[slot]; }  // -1 free
   uint32_t size() const { return op_.size(); }
   uint32_t patchCount() const { return uint32_t(albedo_.size()); }
   const LocalOperator& op() const { return op_; }

@@ -13,6 +13,21 @@ double secondsSince(std::chrono::steady_clock::time_point start) {
 
 }  // namespace
 
+LocalSnapshot snapshotOf(const LocalMatrix& matrix) {
+  LocalSnapshot snapshot;
+  const LocalOperator& op = matrix.op();
+  snapshot.capacity = op.capacity();
+  snapshot.patchInSlot.resize(op.capacity());
+  for (uint32_t s = 0; s < op.capacity(); ++s) {
+    snapshot.patchInSlot[s] = matrix.patchIn(s);
+    snapshot.albedo.push_back(op.albedo(s));
+    snapshot.rows.push_back(op.row(s));
+    snapshot.outside.push_back(matrix.outsideRow(s));
+  }
+  for (int c = 0; c < 3; ++c) snapshot.resolvent[c].assign(op.resolvent(c).begin(), op.resolvent(c).end());
+  return snapshot;
+}
+
 LocalStreamer::LocalStreamer(std::vector<PatchSite> sites, std::vector<glm::vec3> albedo, RowSource rows,
                              const StreamerOptions& options)
     : options_(options),
@@ -86,17 +101,7 @@ void LocalStreamer::run() {
             ++refreshes_;
           }
         }
-        auto snapshot = std::make_shared<LocalSnapshot>();
-        const LocalOperator& op = matrix_.op();
-        snapshot->capacity = op.capacity();
-        snapshot->patchInSlot.assign(op.capacity(), -1);
-        for (uint32_t p = 0; p < matrix_.patchCount(); ++p)
-          if (matrix_.slotOf(p) >= 0) snapshot->patchInSlot[matrix_.slotOf(p)] = int(p);
-        for (uint32_t s = 0; s < op.capacity(); ++s) {
-          snapshot->albedo.push_back(op.albedo(s));
-          snapshot->rows.push_back(op.row(s));
-        }
-        for (int c = 0; c < 3; ++c) snapshot->resolvent[c].assign(op.resolvent(c).begin(), op.resolvent(c).end());
+        auto snapshot = std::make_shared<LocalSnapshot>(snapshotOf(matrix_));
         snapshot->drift = drift;
         snapshot->updates = updates_;
         snapshot->refreshes = refreshes_;

@@ -32,11 +32,16 @@ struct LocalSnapshot {
   std::vector<int> patchInSlot;  // slot -> patch (-1 free)
   std::vector<glm::vec3> albedo;  // per slot
   std::vector<std::vector<Coupling>> rows;  // F per slot, in slots
+  std::vector<std::vector<std::pair<uint32_t, float>>> outside;  // F per slot toward outside patches
   std::vector<float> resolvent[3];          // R_c, capacity^2, row-major, fp32
   double drift = 0;            // of the operator this was taken from (when measured; else 0)
   uint32_t updates = 0, refreshes = 0;  // applied so far
   double updateSeconds = 0;    // of the last update (rank and apply)
 };
+
+// The snapshot of a local matrix's current operator (version, drift and counts left for the
+// caller to fill).
+LocalSnapshot snapshotOf(const LocalMatrix& matrix);
 
 struct StreamerOptions {
   LocalSetOptions set;

@@ -1,0 +1,62 @@
+#pragma once
+// The local matrix on the GPU (docs/radiosity.md, "The local matrix"): the nodes that light a
+// scene far larger than one matrix from the operator a local::LocalStreamer publishes.
+//   gi local stream      a transfer node: on a frame after a new snapshot, copies its slots,
+//                        rows and resolvent from host-visible staging into the GPU buffers
+//   gi local emission    per slot: the boundary term g from the member's row outside the set
+//                        (the outside patches' B0 plus their bounced light b) and e = B0 + rho g
+//   gi local gather      per slot: B = R e, a dense row of the resolvent per channel
+//   gi local irradiance  per member: H = g + F_LL B at its scene patch, and b = B - B0
+// B0 and H are per patch of the whole scene (gi inject writes B0 for every patch; gi spread
+// reads H); a patch outside the set keeps the H and b it had when it last was a member. The
+// CPU reference is local::LocalMatrix::irradiance().
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "engine/local/local_streamer.h"
+#include "engine/vk/binding_limits.h"
+#include "engine/vk/pipeline.h"
+#include "engine/vk/resources.h"
+#include "framegraph/graph.h"
+
+namespace bounce::passes {
+
+class LocalGather {
+ public:
+  // scenePatches: the patches of B0 and H; capacity: the local set's slots.
+  LocalGather(const vk::Context& ctx, uint32_t scenePatches, uint32_t capacity, const vk::BindingLimits& limits);
+  ~LocalGather();
+
+  // Writes `snapshot` into the staging buffers (call between frames: the previous frame's
+  // fence has passed); the next addToGraph() copies it to the GPU in gi local stream. Throws
+  // bounce::Error for a snapshot of another capacity or naming patches beyond the scene.
+  void stage(const local::LocalSnapshot& snapshot);
+  bool hasOperator() const { return hasOperator_; }  // a snapshot was staged
+  uint64_t version() const { return version_; }       // of the last snapshot staged
+
+  // b0: vec4 per scene patch (gi inject's); h: vec4 per scene patch, read and written.
+  // Returns the version of h written. boundary = false leaves the outside black.
+  fg::BufferHandle addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h, bool boundary = true);
+
+  VkDeviceSize bytes() const;  // the GPU buffers (not the staging)
+  std::vector<glm::vec3> readBounced() const;  // b per scene patch (after a frame's fence)
+
+ private:
+  struct Staged;  // a device buffer and its host-visible staging twin
+  Staged& staged(int which);
+  void ensureEntries(int which, VkDeviceSize bytes);
+
+  const vk::Context& ctx_;
+  uint32_t scenePatches_ = 0, capacity_ = 0, padded_ = 0;
+  uint64_t version_ = 0;
+  bool hasOperator_ = false, pendingCopy_ = false;
+  std::vector<vk::UnitChunk> rowChunks_;  // of R: whole groups of 64 rows per storage binding
+  std::vector<std::unique_ptr<Staged>> staged_;
+  vk::Buffer bounced_, e_, g_, b_;
+  vk::Pipeline emission_, gather_, irradiance_;
+};
+
+}  // namespace bounce::passes
