@@ -23,6 +23,9 @@
 #include "gi_radiosity_comp.spv.h"
 #include "gi_spread_comp.spv.h"
 #include "gi_spread_wide_comp.spv.h"
+#include "gi_local_emission_comp.spv.h"
+#include "gi_local_gather_comp.spv.h"
+#include "gi_local_irradiance_comp.spv.h"
 #include "gi_temporal_comp.spv.h"
 #include "gi_temporal_prep_comp.spv.h"
 #include "gi_vertex_gather_comp.spv.h"
@@ -114,6 +117,9 @@ TEST(SpirvReflect, ProductComputeShadersMatchTheirHandWrittenBindings) {
       {"gi vertex gather", spv_gi_vertex_gather_comp, {SB, UTB, UTB, SB}, kGiPush, {64, 1, 1}},
       {"gi temporal prep", spv_gi_temporal_prep_comp, {SB, SB, SB, SB, SB}, kTemporalPush, {256, 1, 1}},
       {"gi temporal", spv_gi_temporal_comp, {SB, SB, SB, SB, SB, SB, SB, SB, SB, SB, SB}, kTemporalPush, {64, 1, 1}},
+      {"gi local emission", spv_gi_local_emission_comp, {SB, SB, SB, SB, SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
+      {"gi local gather", spv_gi_local_gather_comp, {SB, SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
+      {"gi local irradiance", spv_gi_local_irradiance_comp, {SB, SB, SB, SB, SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
   };
   for (const Layout& s : shaders) expectLayout(s);
   EXPECT_EQ(kGiPush, 32u);

@@ -14,6 +14,9 @@
 
 #include "forward_frag.spv.h"
 #include "gi_bounce_comp.spv.h"
+#include "gi_local_emission_comp.spv.h"
+#include "gi_local_gather_comp.spv.h"
+#include "gi_local_irradiance_comp.spv.h"
 #include "gi_bounce_sparse_comp.spv.h"
 #include "gi_first_bounce_comp.spv.h"
 #include "gi_gather_comp.spv.h"
@@ -47,6 +50,9 @@ TEST_F(ReflectedPipelineTest, EveryProductComputeShaderPassesValidation) {
       {"gi vertex gather", spv_gi_vertex_gather_comp},
       {"gi temporal prep", spv_gi_temporal_prep_comp},
       {"gi temporal", spv_gi_temporal_comp},
+      {"gi local emission", spv_gi_local_emission_comp},
+      {"gi local gather", spv_gi_local_gather_comp},
+      {"gi local irradiance", spv_gi_local_irradiance_comp},
   };
   for (const auto& [name, spirv] : shaders) {
     const vk::Pipeline p = vk::createComputePipeline(ctx(), spirv, name);
