@@ -19,6 +19,12 @@ constexpr VkFormat kOffscreenFormat = VK_FORMAT_R8G8B8A8_UNORM;
 
 Renderer::Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings,
                    const bake::Bake* bake)
+    : Renderer(ctx, scene, settings, std::unique_ptr<GiChain>()) {
+  if (bake) gi_ = std::make_unique<RadiosityPasses>(ctx, *bake, gpuScene_.vertexCount(), settings.gi);
+}
+
+Renderer::Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings,
+                   std::unique_ptr<GiChain> gi)
     : ctx_(ctx),
       gpuScene_(ctx, scene),
       shadowSettings_(settings.shadows),
@@ -26,8 +32,8 @@ Renderer::Renderer(const vk::Context& ctx, const scene::Scene& scene, const Rend
       forward_(ctx, gpuScene_),
       display_(ctx, settings.view),
       pool_(ctx.device(), ctx.physicalDevice()),
-      timer_(ctx.device(), ctx.physicalDevice(), ctx.queueFamily()) {
-  if (bake) gi_ = std::make_unique<RadiosityPasses>(ctx, *bake, gpuScene_.vertexCount(), settings.gi);
+      timer_(ctx.device(), ctx.physicalDevice(), ctx.queueFamily()),
+      gi_(std::move(gi)) {
   labels_.begin = ctx.fn().cmdBeginDebugUtilsLabel;
   labels_.end = ctx.fn().cmdEndDebugUtilsLabel;
   const VkDeviceSize indirectBytes = VkDeviceSize(gpuScene_.vertexCount()) * 16;
@@ -78,8 +84,9 @@ Renderer::Built Renderer::buildFrame(fg::Graph& graph, const FrameParams& params
   // GI runs when its inputs changed: the lights (or indirect light was just switched back on),
   // and for the temporal method on the frames after that until its estimate has settled.
   const bool giInputsChanged = !giLights_ || *giLights_ != params.lights;
+  const bool newWork = gi_ && gi_->prepare(params.camera);  // every frame: a new operator to stream
   const bool runGi = gi_ && params.indirect &&
-                     (params.forceGi || giInputsChanged || giFramesSinceChange_ < gi_->settleFrames());
+                     (params.forceGi || giInputsChanged || newWork || giFramesSinceChange_ < gi_->settleFrames());
   if (runGi) {
     in.indirect = gi_->addToGraph(graph, frame, in.shadows, in.indirect);
     if (giInputsChanged) giFramesSinceChange_ = 0;

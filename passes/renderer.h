@@ -55,6 +55,10 @@ class Renderer {
   // Without a bake there is no GI (indirect light stays zero).
   Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings = {},
            const bake::Bake* bake = nullptr);
+  // With a GI chain of another method (the local matrix: passes/local_matrix/), made for
+  // `scene`'s vertices; null: no GI.
+  Renderer(const vk::Context& ctx, const scene::Scene& scene, const RendererSettings& settings,
+           std::unique_ptr<GiChain> gi);
   ~Renderer();
 
   // Offscreen frame of `extent`; reads the display image back (and the HDR image if asked).
@@ -72,8 +76,9 @@ class Renderer {
   // passes (and tests) write it. Zero until then.
   vk::Buffer& indirectIrradiance() { return indirect_; }
   // The GI passes, when the renderer was given a bake (else null).
-  RadiosityPasses* radiosity() { return gi_.get(); }
-  const RadiosityPasses* radiosity() const { return gi_.get(); }
+  RadiosityPasses* radiosity() { return dynamic_cast<RadiosityPasses*>(gi_.get()); }
+  const RadiosityPasses* radiosity() const { return dynamic_cast<const RadiosityPasses*>(gi_.get()); }
+  GiChain* gi() { return gi_.get(); }  // whichever method, or null
 
  private:
   struct Built {
@@ -97,7 +102,7 @@ class Renderer {
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
   VkSemaphore acquired_ = VK_NULL_HANDLE;
-  std::unique_ptr<RadiosityPasses> gi_;
+  std::unique_ptr<GiChain> gi_;
   std::optional<std::vector<scene::Light>> lastLights_, giLights_;
   uint32_t giFramesSinceChange_ = 0;  // GI frames run since its inputs last changed
   bool indirectImported_ = false;  // imported before: its last access was the forward pass

@@ -20,6 +20,7 @@
 #include "engine/bake/bake.h"
 #include "engine/vk/resources.h"
 #include "framegraph/graph.h"
+#include "passes/gi_chain.h"
 #include "passes/radiosity/gi_choice.h"
 #include "passes/radiosity/temporal_gather.h"
 #include "passes/shadow_maps.h"
@@ -34,24 +35,24 @@ class FirstBounce;
 class SpreadPass;
 class VertexGather;
 
-class RadiosityPasses {
+class RadiosityPasses : public GiChain {
  public:
   // Throws bounce::Error if the bake lacks what the method needs (a matrix, form factors) or
   // its sizes disagree with the render scene's vertex count.
   RadiosityPasses(const vk::Context& ctx, const bake::Bake& bake, uint32_t renderVertexCount,
                   const RadiosityOptions& options = {});
-  ~RadiosityPasses();
+  ~RadiosityPasses() override;
 
   // Adds the chain; returns the version of `vertexIndirect` its last node wrote (forward reads
   // that one). `frame` is copied into the injection's uniforms.
   fg::BufferHandle addToGraph(fg::Graph& graph, const gpu::FrameUniforms& frame, const ShadowMapsOutput& shadows,
-                              fg::BufferHandle vertexIndirect);
+                              fg::BufferHandle vertexIndirect) override;
 
   uint32_t patchCount() const { return n_; }
-  VkDeviceSize bytes() const;  // GPU memory of the GI resources (matrix, patch data, buffers)
+  VkDeviceSize bytes() const override;  // GPU memory of the GI resources (matrix, patch data, buffers)
   // Frames the passes must run after the lights last changed: 1, or for the temporal method
   // until its estimate has settled (bake::settleFrames).
-  uint32_t settleFrames() const;
+  uint32_t settleFrames() const override;
   TemporalGather* temporal() { return temporal_.get(); }  // GiMethod::Temporal, else null
   const TemporalGather* temporal() const { return temporal_.get(); }
   // Of the last GI frame (waits for nothing: call after the frame's fence).

@@ -1,0 +1,69 @@
+#include "passes/local_matrix/local_radiosity.h"
+
+#include <string>
+
+#include "engine/error.h"
+#include "engine/vk/binding_limits.h"
+#include "passes/radiosity/buffers.h"
+#include "passes/radiosity/inject.h"
+#include "passes/radiosity/spread.h"
+
+namespace bounce::passes {
+
+LocalRadiosity::LocalRadiosity(const vk::Context& ctx, const bake::PatchSet& ps, uint32_t renderVertexCount,
+                               local::RowSource rows, const LocalGiOptions& options)
+    : options_(options) {
+  n_ = uint32_t(ps.size());
+  if (n_ == 0) throw Error("local GI: the scene has no patches");
+  if (ps.vertexWeights.size() != renderVertexCount)
+    throw Error("local GI: the patches map " + std::to_string(ps.vertexWeights.size()) +
+                " render vertices, the scene has " + std::to_string(renderVertexCount) + " (stale store)");
+  std::vector<gpu::GiPatch> patches(n_);
+  std::vector<local::PatchSite> sites(n_);
+  std::vector<glm::vec3> albedo(n_);
+  for (uint32_t i = 0; i < n_; ++i) {
+    const bake::Patch& p = ps.patches[i];
+    patches[i] = {glm::vec4(p.albedo, 0), glm::vec4(p.emission, 0)};
+    sites[i] = {p.centre, p.area};
+    albedo[i] = p.albedo;
+  }
+  streamer_ = std::make_unique<local::LocalStreamer>(std::move(sites), std::move(albedo), std::move(rows),
+                                                     options.streamer);
+  patches_ = gi::uploadBuffer(ctx, patches, "gi patches");
+  inject_ = std::make_unique<InjectPass>(ctx, ps);
+  gather_ = std::make_unique<LocalGather>(ctx, n_, options.streamer.set.budget,
+                                          vk::bindingLimits(ctx, options.maxBindingBytes));
+  primary_ = gi::zeroedBuffer(ctx, VkDeviceSize(gi::paddedRows(n_)) * 16, "gi primary radiosity");
+  irradiance_ = gi::rowVectorBuffer(ctx, gi::paddedRows(n_), uniformH_, "gi patch irradiance");
+  spread_ = std::make_unique<SpreadPass>(ctx, ps, uniformH_);
+}
+
+LocalRadiosity::~LocalRadiosity() = default;
+
+bool LocalRadiosity::prepare(const camera::CameraPose& camera) {
+  streamer_->setViewer({camera.position, camera.forward()});
+  const std::shared_ptr<const local::LocalSnapshot> snapshot = streamer_->latest(gather_->version());
+  if (!snapshot) return false;
+  gather_->stage(*snapshot);
+  return true;
+}
+
+fg::BufferHandle LocalRadiosity::addToGraph(fg::Graph& graph, const gpu::FrameUniforms& frame,
+                                            const ShadowMapsOutput& shadows, fg::BufferHandle vertexIndirect) {
+  const fg::BufferHandle patches = gi::import(graph, "gi patches", patches_);
+  InjectPass::Targets in;
+  in.b0 = gi::import(graph, "gi primary radiosity", primary_);
+  const InjectPass::Targets b0 = inject_->addToGraph(graph, frame, shadows, patches, in);
+  const fg::BufferHandle h =
+      gather_->addToGraph(graph, b0.b0, gi::import(graph, "gi patch irradiance", irradiance_), options_.boundary);
+  return spread_->addToGraph(graph, h, vertexIndirect);
+}
+
+VkDeviceSize LocalRadiosity::bytes() const {
+  return gi::bytesOf({&patches_, &primary_, &irradiance_}) + inject_->bytes() + gather_->bytes() + spread_->bytes();
+}
+
+std::vector<glm::vec3> LocalRadiosity::readPrimary() const { return gi::readVec3(primary_, n_); }
+std::vector<glm::vec3> LocalRadiosity::readIrradiance() const { return gi::readVec3(irradiance_, n_); }
+
+}  // namespace bounce::passes
