@@ -1,47 +1,27 @@
 // bake: precomputes the radiosity of a scene - patches, form factors, the multi-bounce
 // transport matrix and its block compression - and writes the bake file the walkthrough and
 // the GI passes load. A valid bake for the same scene and parameters is reused.
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <system_error>
 
+#include "apps/bake/console.h"
 #include "apps/bake/options.h"
+#include "apps/bake/store_mode.h"
 #include "apps/common/app_main.h"
-#include "apps/common/progress_bar.h"
 #include "engine/bake/bake_scene.h"
 #include "engine/bake/bake_file.h"
 #include "engine/error.h"
 #include "engine/scene/scene.h"
 
 using namespace bounce;
+using bakeapp::mib;
 namespace fs = std::filesystem;
 
 namespace {
 
 constexpr const char* kInterrupted = "interrupted: no bake written (an existing file is untouched)";
-
-std::atomic<bool> g_cancel{false};
-static_assert(std::atomic<bool>::is_always_lock_free);  // set from a signal handler
-void onSignal(int) { g_cancel.store(true); }
-
-void installSignalHandlers() {
-  struct sigaction sa = {};
-  sa.sa_handler = onSignal;
-  sigemptyset(&sa.sa_mask);
-  // A second Ctrl-C kills at once (a stage that checks seldom must not trap the user).
-  sa.sa_flags = SA_RESETHAND;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
-
-std::string mib(uint64_t bytes) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.2f MiB", double(bytes) / (1024.0 * 1024.0));
-  return text;
-}
 
 void printSummary(const bake::Bake& b, const scene::Scene& source) {
   const bake::PatchSet& ps = b.patches;
@@ -79,13 +59,7 @@ void printSummary(const bake::Bake& b, const scene::Scene& source) {
     std::printf("sender samples %llu non-zeros over %u samples per patch (%s on the GPU, in place of F's)\n",
                 (unsigned long long)b.senderFormFactors.nonZeros(), b.patches.samplesPerPatch,
                 mib(8 * b.senderFormFactors.nonZeros()).c_str());
-  std::printf("stages       ");
-  double total = 0;
-  for (const auto& [stage, seconds] : b.stageSeconds) {
-    std::printf(" %s %.2f s,", stage.c_str(), seconds);
-    total += seconds;
-  }
-  std::printf(" total %.2f s\n", total);
+  bakeapp::printStages(b.stageSeconds);
 }
 
 int run(const bakeapp::Options& o) {
@@ -102,6 +76,8 @@ int run(const bakeapp::Options& o) {
   const uint64_t hash = scene::hashScene(source);
   std::printf("scene         %s: %zu triangles, %zu lights, hash %016llx\n", scenePath.string().c_str(),
               source.triangleCount(), source.lights.size(), (unsigned long long)hash);
+
+  if (!o.store.empty()) return bakeapp::runStoreMode(o, source);
 
   const bake::BakeParams& params = o.params;
   const fs::path out = o.out.empty() ? fs::path("bake") / (scenePath.stem().string() + ".bounce-bake") : o.out;
@@ -128,26 +104,11 @@ int run(const bakeapp::Options& o) {
   }
   std::fflush(stdout);
 
-  installSignalHandlers();
-  cli::ProgressBar bar(stderr);
-  bake::Progress progress;
-  progress.cancel = &g_cancel;
-  progress.report = [&bar](const std::string& stage, double fraction) { bar.report(stage, fraction); };
   const auto start = std::chrono::steady_clock::now();
   bake::Bake b;
-  try {
-    b = bake::bakeScene(source, params, nullptr, progress);
-  } catch (const bake::Cancelled&) {
-    g_cancel = true;
-  } catch (...) {
-    bar.finish();
-    throw;
-  }
-  bar.finish();
-  if (g_cancel) {
-    std::fprintf(stderr, "%s\n", kInterrupted);
+  if (!bakeapp::runInterruptible([&](const bake::Progress& p) { b = bake::bakeScene(source, params, nullptr, p); },
+                                 kInterrupted))
     return cli::kExitInterrupted;
-  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   if (out.has_parent_path()) {

@@ -14,6 +14,10 @@ usage: bake [options]
   --scene PATH|cornell-box  glTF 2.0 scene (default: the built-in Cornell Box)
 )" + cli::bakeFlagsHelp() +
          R"(  --out FILE           bake file (default: bake/<scene file name>.bounce-bake)
+  --store FILE         write the scene-wide patch store of the local matrix instead (patches,
+                       every patch's form-factor and sender-sample rows, in checksummed chunks;
+                       baked out of core); takes --patches, --patch-size, --rays, --samples,
+                       --seed and --jobs; a valid FILE is kept
   --force              bake even if FILE is a valid bake for this scene and parameters
   --help               this text
 
@@ -22,9 +26,25 @@ bake without writing anything (exit code 130); bad input exits with code 2.
 )";
 }
 
+namespace {
+
+// The shared flags a patch store has no use for (it holds rows of F, not a transport matrix).
+constexpr struct {
+  unsigned bit;
+  const char* name;
+} kNotForStores[] = {
+    {cli::kVertexGatherFlag, "--vertex-gather"}, {cli::kBouncesFlag, "--bounces"},
+    {cli::kCompressionFlag, "--compression"},    {cli::kDropBudgetFlag, "--drop-budget"},
+    {cli::kFirstBounceFlag, "--first-bounce"},   {cli::kSenderSamplesFlag, "--sender-samples"},
+};
+
+}  // namespace
+
 Options parseOptions(const std::vector<std::string>& args) {
   Options o;
-  o.params = cli::parseWithBakeFlags(args, cli::kAllBakeFlags, [&](cli::Args& a) {
+  cli::BakeFlags flags;
+  cli::parseFlags(args, [&](cli::Args& a) {
+    if (cli::parseBakeFlag(a, flags)) return true;
     if (a.isHelp()) o.help = true;
     else if (a.is("--scene")) {
       o.scene = a.value();
@@ -32,10 +52,19 @@ Options parseOptions(const std::vector<std::string>& args) {
     } else if (a.is("--out")) {
       o.out = a.value();
       if (o.out.empty()) throw Error("--out: empty path");
+    } else if (a.is("--store")) {
+      o.store = a.value();
+      if (o.store.empty()) throw Error("--store: empty path");
     } else if (a.is("--force")) o.force = true;
     else return false;
     return true;
   });
+  o.params = cli::bakeParams(flags);
+  if (!o.store.empty()) {
+    if (!o.out.empty()) throw Error("--store and --out: a patch store or a bake file, not both");
+    for (const auto& f : kNotForStores)
+      if (flags.given & f.bit) throw Error(std::string(f.name) + " does not apply to --store (a patch store holds F's rows)");
+  }
   return o;
 }
 

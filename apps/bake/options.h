@@ -14,6 +14,9 @@ struct Options {
   // walkthrough's defaults also give, so its bake file is reused.
   bake::BakeParams params;
   std::filesystem::path out;    // empty: bake/<scene file stem>.bounce-bake
+  // Set: write the scene-wide patch store (engine/local/patch_store.h) to this file instead of a
+  // bake file; only --patches, --patch-size, --rays, --samples, --seed and --jobs apply.
+  std::filesystem::path store;
   bool force = false;
   bool help = false;
 };
