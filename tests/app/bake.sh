@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The bake command end to end on the Cornell Box: a tiny bake writes the default file with a
 # summary; a rerun reuses it; other parameters, a damaged and a truncated file are rebaked
-# with the reason; Ctrl-C writes nothing; bad input exits 2 with a clear message.
+# with the reason; Ctrl-C writes nothing; bad input exits 2 with a clear message. The same for a
+# patch store (--store).
 # usage: bake.sh <bake executable> <output folder>
 set -euo pipefail
 exe=$(realpath "$1") out=$2
@@ -105,5 +106,55 @@ expect_bad "--sender-samples: 'yes' is not on or off" --sender-samples yes
 expect_bad "--patches and --patch-size" --patches 100 --patch-size 0.5
 expect_bad "--out: missing value" --out
 expect_bad "no-such-scene\.gltf: no such scene file" --scene no-such-scene.gltf
+expect_bad "--bounces does not apply to --store" --store x.bounce-store --bounces 3
+expect_bad "--compression does not apply to --store" --store x.bounce-store --compression none
+expect_bad "--store and --out: a patch store or a bake file, not both" --store x.bounce-store --out y.bounce-bake
+expect_bad "--store: missing value" --store
+[ ! -e x.bounce-store ] || fail "a refused --store wrote a file"
 "$exe" --help | grep -q "^usage: bake" || fail "--help"
+"$exe" --help | grep -q "^  --store FILE " || fail "--help lacks --store"
+
+# 9. The patch store: a fresh one with its summary, kept when valid, rebaked when stale,
+# damaged or truncated, --force, Ctrl-C.
+store=stores/cornell.bounce-store
+small=(--patches 600 --rays 128 --store $store)
+"$exe" "${small[@]}" > s1.txt 2> s1err.txt || fail "store bake exited $?: $(cat s1err.txt)"
+cat s1.txt
+grep -q "^$store: not found, baking$" s1.txt || fail "no 'not found, baking' line for the store"
+for line in "^patches " "^render mesh " "^form factors +[0-9]+ non-zeros" "^sender samples [0-9]+ non-zeros" \
+            "^row sums " "^chunks +[0-9]+ of 256 patches" "^store +[0-9]+ bytes" "^wrote $store "; do
+  grep -qE "$line" s1.txt || fail "store summary lacks '$line'"
+done
+grep -qE "^stages +patches [0-9.]+ s, form factors [0-9.]+ s, write [0-9.]+ s, total" s1.txt || fail "store stage times"
+grep -q "form factors: " s1err.txt || fail "no store progress on stderr"
+[ "$(head -c 8 $store)" = BOUNCEST ] || fail "$store does not start with the magic"
+bytes=$(sed -nE 's/^store +([0-9]+) bytes.*/\1/p' s1.txt)
+[ "$bytes" -eq "$(stat -c %s $store)" ] || fail "the summary's bytes are not the file's"
+cp $store first.bounce-store
+"$exe" "${small[@]}" > s2.txt 2>&1 || fail "store rerun exited $?"
+grep -q "^$store: valid, a patch store for this scene and these parameters" s2.txt || fail "store not kept: $(cat s2.txt)"
+grep -q "^wrote" s2.txt && fail "a valid store was written again"
+cmp -s $store first.bounce-store || fail "the store rerun changed the file"
+"$exe" --patches 600 --rays 64 --store $store > s3.txt 2>&1 || fail "stale store exited $?"
+grep -q "^$store: stale (made for 128 rays per patch, 64 asked), rebaking$" s3.txt || fail "no stale store line: $(cat s3.txt)"
+cp first.bounce-store $store
+size=$(stat -c %s $store)
+printf '\x5a' | dd of=$store bs=1 seek=$((size / 2)) conv=notrunc status=none
+"$exe" "${small[@]}" > s4.txt 2>&1 || fail "damaged store exited $?"
+grep -qE "^$store: corrupt \($store: chunk [0-9]+ \(patches [0-9]+\.\.[0-9]+\): checksum mismatch.*\), rebaking$" s4.txt \
+  || fail "no damaged-chunk line: $(cat s4.txt)"
+cmp -s $store first.bounce-store || fail "the rebaked store differs from the first"
+truncate -s 1000 $store
+"$exe" "${small[@]}" > s5.txt 2>&1 || fail "truncated store exited $?"
+grep -qE "^$store: corrupt \(truncated \(1000 of [0-9]+ bytes\)\), rebaking$" s5.txt || fail "no truncation line: $(cat s5.txt)"
+"$exe" "${small[@]}" --force > s6.txt 2>&1 || fail "store --force exited $?"
+grep -q "^$store: --force, baking$" s6.txt && grep -q "^wrote $store" s6.txt || fail "--force did not rebake the store"
+"$exe" --patches 20000 --rays 4096 --store interrupted.bounce-store > s7.txt 2> s7err.txt &
+pid=$!
+for _ in $(seq 1 300); do grep -q "form factors" s7err.txt 2>/dev/null && break; sleep 0.1; done
+kill -INT $pid
+rc=0; wait $pid || rc=$?
+[ $rc -eq 130 ] || fail "interrupted store bake exited $rc, not 130: $(cat s7err.txt)"
+grep -q "^interrupted: no store written (an existing file is untouched)$" s7err.txt || fail "no store interrupt message"
+[ ! -e interrupted.bounce-store ] && [ ! -e interrupted.bounce-store.tmp ] || fail "an interrupted store bake left a file"
 echo "bake app ok"
