@@ -13,54 +13,73 @@ namespace bounce::local::detail {
 using bake::detail::loadLittle;
 using bake::detail::storeLittle;
 
+namespace {
+
+// Every field of a version-1 header with its byte offset (patch_store_format.h), for both
+// directions: visit(offset, field) on a const header to write it, on a header to read it.
+template <class Header, class Visit>
+void headerFields(Header& s, const Visit& visit) {
+  visit(8, s.version);
+  visit(12, s.headerBytes);
+  visit(24, s.sceneHash);
+  visit(32, s.params.patches.patchSize);
+  visit(36, s.params.patches.targetCount);
+  visit(40, s.params.patches.samplesPerPatch);
+  visit(44, s.params.formFactors.raysPerPatch);
+  visit(48, s.params.formFactors.seed);
+  visit(52, s.patchesPerChunk);
+  visit(56, s.patchCount);
+  visit(60, s.chunkCount);
+  visit(64, s.patchSize);
+  visit(68, s.renderVertices);
+  visit(72, s.renderTriangles);
+  visit(80, s.formFactorNonZeros);
+  visit(88, s.senderNonZeros);
+  visit(96, s.residentChecksum);
+  visit(104, s.vertexChecksum);
+  visit(112, s.tableOffset);
+  visit(120, s.tableChecksum);
+}
+
+template <class Chunk, class Visit>
+void chunkEntryFields(Chunk& c, const Visit& visit) {
+  visit(0, c.offset);
+  visit(8, c.bytes);
+  visit(16, c.checksum);
+  visit(24, c.formFactorNonZeros);
+  visit(32, c.senderNonZeros);
+  visit(40, c.firstPatch);
+  visit(44, c.patchCount);
+}
+
+// The two directions of a field.
+struct Store {
+  uint8_t* base;
+  template <class T>
+  void operator()(size_t offset, const T& v) const {
+    storeLittle<T>(base + offset, v);
+  }
+};
+struct Load {
+  const uint8_t* base;
+  template <class T>
+  void operator()(size_t offset, T& v) const {
+    v = loadLittle<T>(base + offset);
+  }
+};
+
+}  // namespace
+
 void encodeHeader(const StoreHeader& s, uint8_t* h) {
   std::memset(h, 0, kStoreHeaderBytes);
   std::memcpy(h, kStoreMagic, 8);
-  storeLittle<uint32_t>(h + 8, s.version);
-  storeLittle<uint32_t>(h + 12, kStoreHeaderBytes);
-  storeLittle<uint64_t>(h + 24, s.sceneHash);
-  storeLittle<float>(h + 32, s.params.patches.patchSize);
-  storeLittle<uint32_t>(h + 36, s.params.patches.targetCount);
-  storeLittle<uint32_t>(h + 40, s.params.patches.samplesPerPatch);
-  storeLittle<uint32_t>(h + 44, s.params.formFactors.raysPerPatch);
-  storeLittle<uint32_t>(h + 48, s.params.formFactors.seed);
-  storeLittle<uint32_t>(h + 52, s.patchesPerChunk);
-  storeLittle<uint32_t>(h + 56, s.patchCount);
-  storeLittle<uint32_t>(h + 60, s.chunkCount);
-  storeLittle<float>(h + 64, s.patchSize);
-  storeLittle<uint32_t>(h + 68, s.renderVertices);
-  storeLittle<uint32_t>(h + 72, s.renderTriangles);
-  storeLittle<uint64_t>(h + 80, s.formFactorNonZeros);
-  storeLittle<uint64_t>(h + 88, s.senderNonZeros);
-  storeLittle<uint64_t>(h + 96, s.residentChecksum);
-  storeLittle<uint64_t>(h + 104, s.vertexChecksum);
-  storeLittle<uint64_t>(h + 112, s.tableOffset);
-  storeLittle<uint64_t>(h + 120, s.tableChecksum);
+  headerFields(s, Store{h});
   storeLittle<uint64_t>(h + kStoreHeaderChecksumOffset, bake::bakeChecksum(h, kStoreHeaderBytes));
 }
 
 StoreHeader decodeHeader(const uint8_t* h) {
   StoreHeader s;
-  s.version = loadLittle<uint32_t>(h + 8);
-  s.headerBytes = loadLittle<uint32_t>(h + 12);
-  s.sceneHash = loadLittle<uint64_t>(h + 24);
-  s.params.patches.patchSize = loadLittle<float>(h + 32);
-  s.params.patches.targetCount = loadLittle<uint32_t>(h + 36);
-  s.params.patches.samplesPerPatch = loadLittle<uint32_t>(h + 40);
-  s.params.formFactors.raysPerPatch = loadLittle<uint32_t>(h + 44);
-  s.params.formFactors.seed = loadLittle<uint32_t>(h + 48);
-  s.patchesPerChunk = loadLittle<uint32_t>(h + 52);
-  s.patchCount = loadLittle<uint32_t>(h + 56);
-  s.chunkCount = loadLittle<uint32_t>(h + 60);
-  s.patchSize = loadLittle<float>(h + 64);
-  s.renderVertices = loadLittle<uint32_t>(h + 68);
-  s.renderTriangles = loadLittle<uint32_t>(h + 72);
-  s.formFactorNonZeros = loadLittle<uint64_t>(h + 80);
-  s.senderNonZeros = loadLittle<uint64_t>(h + 88);
-  s.residentChecksum = loadLittle<uint64_t>(h + 96);
-  s.vertexChecksum = loadLittle<uint64_t>(h + 104);
-  s.tableOffset = loadLittle<uint64_t>(h + 112);
-  s.tableChecksum = loadLittle<uint64_t>(h + 120);
+  headerFields(s, Load{h});
   return s;
 }
 
@@ -78,25 +97,11 @@ ChunkLayout chunkLayout(uint32_t n, uint32_t samplesPerPatch, uint64_t f, uint64
   return l;
 }
 
-void encodeChunkEntry(const StoreChunk& c, uint8_t* e) {
-  storeLittle<uint64_t>(e, c.offset);
-  storeLittle<uint64_t>(e + 8, c.bytes);
-  storeLittle<uint64_t>(e + 16, c.checksum);
-  storeLittle<uint64_t>(e + 24, c.formFactorNonZeros);
-  storeLittle<uint64_t>(e + 32, c.senderNonZeros);
-  storeLittle<uint32_t>(e + 40, c.firstPatch);
-  storeLittle<uint32_t>(e + 44, c.patchCount);
-}
+void encodeChunkEntry(const StoreChunk& c, uint8_t* e) { chunkEntryFields(c, Store{e}); }
 
 StoreChunk decodeChunkEntry(const uint8_t* e) {
   StoreChunk c;
-  c.offset = loadLittle<uint64_t>(e);
-  c.bytes = loadLittle<uint64_t>(e + 8);
-  c.checksum = loadLittle<uint64_t>(e + 16);
-  c.formFactorNonZeros = loadLittle<uint64_t>(e + 24);
-  c.senderNonZeros = loadLittle<uint64_t>(e + 32);
-  c.firstPatch = loadLittle<uint32_t>(e + 40);
-  c.patchCount = loadLittle<uint32_t>(e + 44);
+  chunkEntryFields(c, Load{e});
   return c;
 }
 

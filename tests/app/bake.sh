@@ -77,14 +77,18 @@ grep -q "^$file: corrupt (truncated inside the header (50 of 88 bytes)), rebakin
 grep -q "^$file: --force, baking$" log7.txt && grep -q "^wrote $file" log7.txt || fail "--force did not bake"
 
 # 7. Ctrl-C while baking: exit 130, nothing written.
-"$exe" --patches 3000 --rays 4096 --out interrupted.bounce-bake > log8.txt 2> err8.txt &
-pid=$!
-for _ in $(seq 1 300); do grep -q "%" err8.txt 2>/dev/null && break; sleep 0.1; done
-kill -INT $pid
-rc=0; wait $pid || rc=$?
-[ $rc -eq 130 ] || fail "interrupted bake exited $rc, not 130: $(cat err8.txt)"
-grep -q "^interrupted: no bake written (an existing file is untouched)$" err8.txt || fail "no interrupt message"
-[ ! -e interrupted.bounce-bake ] && [ ! -e interrupted.bounce-bake.tmp ] || fail "an interrupted bake left a file"
+expect_interrupted() {  # expect_interrupted <file> <what: bake|store> args...
+  local file=$1 what=$2; shift 2
+  "$exe" "$@" > int.txt 2> int_err.txt &
+  local pid=$!
+  for _ in $(seq 1 300); do grep -q "%" int_err.txt 2>/dev/null && break; sleep 0.1; done
+  kill -INT $pid
+  local rc=0; wait $pid || rc=$?
+  [ $rc -eq 130 ] || fail "interrupted $what exited $rc, not 130: $(cat int_err.txt)"
+  grep -q "^interrupted: no $what written (an existing file is untouched)$" int_err.txt || fail "no $what interrupt message"
+  [ ! -e "$file" ] && [ ! -e "$file.tmp" ] || fail "an interrupted $what left a file"
+}
+expect_interrupted interrupted.bounce-bake bake --patches 3000 --rays 4096 --out interrupted.bounce-bake
 
 # 8. Bad input: exit code 2 and one clear line.
 expect_bad() {  # expect_bad "<message regex>" args...
@@ -149,12 +153,5 @@ truncate -s 1000 $store
 grep -qE "^$store: corrupt \(truncated \(1000 of [0-9]+ bytes\)\), rebaking$" s5.txt || fail "no truncation line: $(cat s5.txt)"
 "$exe" "${small[@]}" --force > s6.txt 2>&1 || fail "store --force exited $?"
 grep -q "^$store: --force, baking$" s6.txt && grep -q "^wrote $store" s6.txt || fail "--force did not rebake the store"
-"$exe" --patches 20000 --rays 4096 --store interrupted.bounce-store > s7.txt 2> s7err.txt &
-pid=$!
-for _ in $(seq 1 300); do grep -q "form factors" s7err.txt 2>/dev/null && break; sleep 0.1; done
-kill -INT $pid
-rc=0; wait $pid || rc=$?
-[ $rc -eq 130 ] || fail "interrupted store bake exited $rc, not 130: $(cat s7err.txt)"
-grep -q "^interrupted: no store written (an existing file is untouched)$" s7err.txt || fail "no store interrupt message"
-[ ! -e interrupted.bounce-store ] && [ ! -e interrupted.bounce-store.tmp ] || fail "an interrupted store bake left a file"
+expect_interrupted interrupted.bounce-store store --patches 20000 --rays 4096 --store interrupted.bounce-store
 echo "bake app ok"

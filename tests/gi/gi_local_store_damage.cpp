@@ -177,15 +177,20 @@ TEST_F(StoreTest, ForgedChunkContentIsFound) {
     EXPECT_EQ(r.state, StoreState::Ok) << r.message;
     return r.store ? r.store->checkAll() : std::string("not opened");
   };
-  const std::string chunk1 = ": chunk 1 (patches 64..127): ";
-  std::string m = forge(fColumns, 1u << 30);
-  EXPECT_NE(m.find(chunk1 + "form-factor row 0 has column 1073741824 out of order or range"), std::string::npos) << m;
-  m = forge(fColumns + 4 * f, 0x7fc00000u);  // a NaN value
-  EXPECT_NE(m.find(chunk1 + "form-factor row 0 has value nan"), std::string::npos) << m;
-  m = forge(fStarts + 4, 0xffffff00u);
-  EXPECT_NE(m.find(chunk1 + "form-factor row starts decrease at row 1"), std::string::npos) << m;
-  m = forge(offset, 0xff800000u);  // emission -inf
-  EXPECT_NE(m.find(chunk1 + "patch 64 has an invalid emission"), std::string::npos) << m;
+  const struct {
+    uint64_t at;
+    uint32_t word;
+    const char* problem;
+  } cases[] = {
+      {fColumns, 1u << 30, "form-factor row 0 has column 1073741824 out of order or range"},
+      {fColumns + 4 * f, 0x7fc00000u, "form-factor row 0 has value nan"},
+      {fStarts + 4, 0xffffff00u, "form-factor row starts decrease at row 1"},
+      {offset, 0xff800000u, "patch 64 has an invalid emission"},  // -inf
+  };
+  for (const auto& c : cases) {
+    const std::string m = forge(c.at, c.word);
+    EXPECT_NE(m.find(std::string(": chunk 1 (patches 64..127): ") + c.problem), std::string::npos) << m;
+  }
 }
 
 TEST_F(StoreTest, DamagedVertexWeightsFailOnlyTheirAccess) {
@@ -214,21 +219,22 @@ TEST_F(StoreTest, AnotherSceneParametersOrVersionIsStale) {
   EXPECT_EQ(other.state, StoreState::Stale);
   EXPECT_NE(other.message.find(file.string() + ": stale (made for another scene: hash"), std::string::npos)
       << other.message;
-  StoreParams p = cornellParams();
-  p.formFactors.raysPerPatch = 512;
-  expectState(file, StoreState::Stale, "made for 256 rays per patch, 512 asked", p);
-  p = cornellParams();
-  p.formFactors.seed = 12;
-  expectState(file, StoreState::Stale, "made for seed 11, 12 asked", p);
-  p = cornellParams();
-  p.patches.samplesPerPatch = 8;
-  expectState(file, StoreState::Stale, "made for 4 samples per patch, 8 asked", p);
-  p = cornellParams();
-  p.patches.targetCount = 301;
-  expectState(file, StoreState::Stale, "made for 300 patches, 301 patches asked", p);
-  p = cornellParams();
-  p.patches.patchSize = 25;
-  expectState(file, StoreState::Stale, "made for 300 patches, patch size 25 asked", p);
+  const struct {
+    void (*change)(StoreParams&);
+    const char* differs;
+  } cases[] = {
+      {[](StoreParams& p) { p.formFactors.raysPerPatch = 512; }, "made for 256 rays per patch, 512 asked"},
+      {[](StoreParams& p) { p.formFactors.seed = 12; }, "made for seed 11, 12 asked"},
+      {[](StoreParams& p) { p.patches.samplesPerPatch = 8; }, "made for 4 samples per patch, 8 asked"},
+      {[](StoreParams& p) { p.patches.targetCount = 301; }, "made for 300 patches, 301 patches asked"},
+      {[](StoreParams& p) { p.patches.patchSize = 25; }, "made for 300 patches, patch size 25 asked"},
+  };
+  StoreParams p;
+  for (const auto& c : cases) {
+    p = cornellParams();
+    c.change(p);
+    expectState(file, StoreState::Stale, c.differs, p);
+  }
   p = cornellParams();
   p.formFactors.jobs = 3;  // not part of the identity
   EXPECT_EQ(openStore(file, p).state, StoreState::Ok);

@@ -1,14 +1,14 @@
 #pragma once
 // What the patch-store tests share (tests/gi/gi_local_store*.cpp): one Cornell Box store baked
 // out of core in chunks of 64 patches, the global bake's patches, F and sender rows made with the
-// same options, byte access to files, and a temporary directory per test.
+// same options, byte access to files (those of the bake-file tests), and a temporary directory
+// per test.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 
 #include "engine/bake/bake_file.h"
@@ -18,6 +18,7 @@
 #include "engine/error.h"
 #include "engine/local/patch_store.h"
 #include "engine/local/store_bake.h"
+#include "tests/gi/bake_file_test.h"
 
 namespace bounce::local {
 
@@ -57,25 +58,15 @@ inline const GlobalBake& cornellGlobal() {
   return *g;
 }
 
-inline std::vector<uint8_t> readBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-inline void writeBytes(const fs::path& path, const std::vector<uint8_t>& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-}
+using bake::put;  // byte access to files: tests/gi/bake_file_test.h
+using bake::readBytes;
+using bake::writeBytes;
 
 template <class T>
 T get(const std::vector<uint8_t>& bytes, size_t offset) {
   T v;
   std::memcpy(&v, bytes.data() + offset, sizeof v);  // the tests run on little-endian hosts
   return v;
-}
-template <class T>
-void put(std::vector<uint8_t>& bytes, size_t offset, T v) {
-  std::memcpy(bytes.data() + offset, &v, sizeof v);
 }
 
 // Recomputes the header's checksum, as a writer with a bug (or a forger) would.
@@ -84,7 +75,8 @@ inline void resealHeader(std::vector<uint8_t>& bytes) {
   put<uint64_t>(bytes, kStoreHeaderChecksumOffset, bake::bakeChecksum(bytes.data(), kStoreHeaderBytes));
 }
 
-class StoreTest : public ::testing::Test {
+// The temporary directory per test (dir_) is the bake-file tests'.
+class StoreTest : public bake::BakeFileTest {
  protected:
   // The Cornell Box store, baked once for the whole test program (into its own folder).
   static const fs::path& cornellStore() {
@@ -104,17 +96,6 @@ class StoreTest : public ::testing::Test {
     fs::remove_all(fs::temp_directory_path() / ("bounce-gi-local-store-" + std::to_string(::getpid())), ec);
   }
 
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("bounce-gi-local-store-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
   static StoreOpenResult openStore(const fs::path& path, const StoreParams& params = cornellParams()) {
     return PatchStore::open(path, cornellGlobal().sceneHash, params);
   }
@@ -129,8 +110,6 @@ class StoreTest : public ::testing::Test {
     EXPECT_NE(r.message.find(file.string() + word), std::string::npos) << r.message;
     EXPECT_NE(r.message.find(what), std::string::npos) << r.message;
   }
-
-  fs::path dir_;
 };
 
 }  // namespace bounce::local
