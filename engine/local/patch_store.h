@@ -44,8 +44,8 @@ constexpr uint32_t kStoreVersion = 1;
 constexpr uint32_t kStoreHeaderBytes = 128;
 constexpr size_t kStoreHeaderChecksumOffset = 16;
 // Patches per chunk that store_bake.h writes unless told otherwise: a chunk of Sponza's rows at
-// 1024 rays is then about 0.5-1 MB, checked in well under a millisecond, and 40k patches make
-// 160 chunks.
+// 1024 rays is then 0.8-1.4 MB on average (at most 2.8 MB), checked in 0.3-0.7 ms, and 42k
+// patches make 164 chunks (docs/local-store.md).
 constexpr uint32_t kStorePatchesPerChunk = 256;
 constexpr uint32_t kMaxStorePatchesPerChunk = 1u << 16;
 constexpr uint64_t kResidentPatchBytes = 10 * 4;
