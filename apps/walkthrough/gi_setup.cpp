@@ -6,6 +6,9 @@
 #include "apps/common/clock.h"
 #include "apps/common/progress_bar.h"
 #include "engine/bake/bake_scene.h"
+#include "engine/error.h"
+#include "engine/local/store_bake.h"
+#include "passes/local_matrix/local_radiosity.h"
 
 namespace bounce::walkthrough {
 namespace {
@@ -49,7 +52,58 @@ std::string methodDescription(const Options& o, const passes::RadiosityOptions& 
   return "multi-bounce matrix, " + matrix;
 }
 
+// --gi auto lights scenes above this many target patches with the local matrix: the global
+// one would need 12 N^2 bytes (3.2 GB here) and an N^3 LU to bake.
+constexpr uint32_t kLocalAbovePatches = 16384;
+
+// --gi local: the store at `file` when it is valid for the scene and the bake flags, else a
+// new one baked there.
+local::PatchStore openOrBakeStore(const Options& o, const scene::Scene& scene, const std::filesystem::path& file,
+                                  const bake::Progress& progress, cli::ProgressBar& bar) {
+  const bake::BakeParams& bp = o.bakeParams;
+  local::StoreParams params;
+  params.patches = bp.patches;
+  params.formFactors = bp.formFactors;
+  params.formFactors.jobs = 0;
+  if (!o.rebake) {
+    local::StoreOpenResult r = local::PatchStore::open(file, scene::hashScene(scene), params);
+    if (r.state == local::StoreState::Ok) {
+      std::printf("%s: loaded\n", file.string().c_str());
+      return std::move(*r.store);
+    }
+    std::printf("%s, baking\n", r.message.c_str());
+  }
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
+  local::StoreBakeOptions bo;
+  bo.jobs = bp.formFactors.jobs;
+  local::bakeStore(scene, params, file, bo, progress);
+  bar.finish();
+  local::StoreOpenResult r = local::PatchStore::open(file, scene::hashScene(scene), params);
+  if (r.state != local::StoreState::Ok) throw Error(r.message);
+  std::printf("wrote %s\n", file.string().c_str());
+  return std::move(*r.store);
+}
+
 }  // namespace
+
+std::unique_ptr<passes::Renderer> makeRenderer(const vk::Context& ctx, const scene::Scene& scene, const GiSetup& gi,
+                                               const passes::RendererSettings& settings, const Options& o) {
+  if (gi.store) {
+    const local::PatchStore& store = *gi.store;
+    passes::LocalGiOptions options;
+    options.streamer.set.budget = std::min(o.localPatches, store.patchCount());
+    options.streamer.set.maxSwaps = o.localSwaps;
+    auto rows = [&store](uint32_t p) {
+      const local::StoreRow r = store.formFactorRow(p);
+      return local::RowView{r.columns, r.values};
+    };
+    auto chain = std::make_unique<passes::LocalRadiosity>(ctx, store.patchSet(),
+                                                          uint32_t(gi.renderScene.vertices.size()), rows, options);
+    return std::make_unique<passes::Renderer>(ctx, gi.renderScene, settings, std::move(chain));
+  }
+  return std::make_unique<passes::Renderer>(ctx, gi.baked ? gi.renderScene : scene, settings,
+                                            gi.baked ? &*gi.baked : nullptr);
+}
 
 GiSetup setUpGi(const Options& o, const scene::Scene& scene, const std::filesystem::path& scenePath,
                 const std::atomic<bool>* cancel) {
@@ -57,6 +111,24 @@ GiSetup setUpGi(const Options& o, const scene::Scene& scene, const std::filesyst
   gi.options = giOptions(o);
   if (o.gi == "off") return gi;
   const bake::BakeParams& bp = o.bakeParams;
+  const bool local = o.gi == "local" || (o.gi == "auto" && bp.patches.patchSize == 0 &&
+                                         bp.patches.targetCount > kLocalAbovePatches);
+  if (local) {
+    const std::filesystem::path file = o.storeFile.empty()
+                                           ? std::filesystem::path("bake") / (scenePath.stem().string() + ".bounce-store")
+                                           : o.storeFile;
+    const double start = cli::nowMs();
+    cli::ProgressBar bar(stderr);
+    bake::Progress progress;
+    progress.cancel = cancel;
+    progress.report = [&bar](const std::string& stage, double f) { bar.report(stage, f); };
+    gi.store = openOrBakeStore(o, scene, file, progress, bar);
+    gi.renderScene = gi.store->renderSceneFor(scene);
+    std::printf("gi: local matrix, %u of %u patches near the camera, %u changed an update, %.0f ms to load or bake\n",
+                std::min(o.localPatches, gi.store->patchCount()), gi.store->patchCount(), o.localSwaps,
+                cli::nowMs() - start);
+    return gi;
+  }
   const std::filesystem::path file =
       o.bakeFile.empty() ? std::filesystem::path("bake") / (scenePath.stem().string() + ".bounce-bake") : o.bakeFile;
   const double bakeStart = cli::nowMs();

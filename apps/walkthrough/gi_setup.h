@@ -4,10 +4,12 @@
 // --gi auto's choice made once the bake is there.
 #include <atomic>
 #include <filesystem>
+#include <memory>
 #include <optional>
 
 #include "apps/walkthrough/options.h"
 #include "engine/bake/bake.h"
+#include "engine/local/patch_store.h"
 #include "engine/scene/scene.h"
 #include "passes/renderer.h"
 
@@ -15,9 +17,14 @@ namespace bounce::walkthrough {
 
 struct GiSetup {
   passes::RadiosityOptions options;
-  std::optional<bake::Bake> baked;  // none with --gi off
-  scene::Scene renderScene;         // with a bake: the refined mesh its patches are made of
+  std::optional<bake::Bake> baked;  // the global matrix; none with --gi off or local
+  std::optional<local::PatchStore> store;  // --gi local: the scene-wide patch store
+  scene::Scene renderScene;         // with a bake or store: the refined mesh its patches are made of
 };
+
+// The renderer of the setup: with the bake's radiosity, the store's local matrix, or no GI.
+std::unique_ptr<passes::Renderer> makeRenderer(const vk::Context& ctx, const scene::Scene& scene, const GiSetup& gi,
+                                               const passes::RendererSettings& settings, const Options& o);
 
 // Prints what it loaded or baked and the method it chose. Throws bake::Cancelled when
 // `cancel` is set while baking.

@@ -100,8 +100,9 @@ int run(const Options& o) {
   std::printf("device: %s\n", ctx.deviceDescription().c_str());
 
   const walkthrough::GiSetup gi = walkthrough::setUpGi(o, scene, scenePath, &g_interrupted);
-  passes::Renderer renderer(ctx, gi.baked ? gi.renderScene : scene, rendererSettings(o, gi.options),
-                            gi.baked ? &*gi.baked : nullptr);
+  const std::unique_ptr<passes::Renderer> owned =
+      walkthrough::makeRenderer(ctx, scene, gi, rendererSettings(o, gi.options), o);
+  passes::Renderer& renderer = *owned;
   if (!renderer.timestampsSupported()) std::fprintf(stderr, "warning: this queue has no GPU timestamps\n");
   walkthrough::describeTemporal(renderer, gi);
 

@@ -15,7 +15,7 @@ namespace {
 // bakes keep the default seed.
 constexpr unsigned kBakeFlags = cli::kAllBakeFlags & ~(cli::kSamplesFlag | cli::kSeedFlag);
 
-const char* const kGiModes[] = {"auto", "multibounce", "iterative", "iterative-sparse", "temporal", "off"};
+const char* const kGiModes[] = {"auto", "multibounce", "iterative", "iterative-sparse", "temporal", "local", "off"};
 
 }  // namespace
 
@@ -42,10 +42,17 @@ usage: walkthrough [options]
                        (one gather with the baked multi-bounce matrix), iterative (classic:
                        K products with F per frame), iterative-sparse (the same over F's
                        non-zeros), temporal (Q alias-table samples of the matrix per patch per
-                       frame, blended over frames), off (no bake, no GI passes)
+                       frame, blended over frames), local (the local matrix: the patches near
+                       the camera with their exact operator, streamed from a scene-wide store;
+                       auto picks it above 16384 target patches), off (no bake, no GI passes)
   --bake FILE          bake file (default bake/<scene name>.bounce-bake); made when missing,
                        stale or corrupt, reused otherwise
   --rebake             bake even if the file is valid
+  --store FILE         --gi local: the scene-wide patch store (default bake/<scene name>.bounce-store);
+                       made when missing, stale or corrupt (--rebake: always)
+  --local-patches N    --gi local: the local set's budget, 64..16384 (default 4096)
+  --local-swaps K      --gi local: patches changed per update of the local operator, 1..4096
+                       (default 64)
 )" + cli::bakeFlagsHelp(kBakeFlags) +
          R"(  --iterative-bounces K  bounces per frame of --gi iterative[-sparse] (default 3)
   --samples Q          samples per patch per frame of --gi temporal, 1..256 (default 32)
@@ -98,8 +105,11 @@ Options parseOptions(const std::vector<std::string>& args) {
     else if (a.is("--gi")) {
       o.gi = a.value();
       if (std::find(std::begin(kGiModes), std::end(kGiModes), o.gi) == std::end(kGiModes))
-        throw Error("--gi " + o.gi + ": use auto, multibounce, iterative, iterative-sparse, temporal or off");
+        throw Error("--gi " + o.gi + ": use auto, multibounce, iterative, iterative-sparse, temporal, local or off");
     } else if (a.is("--bake")) o.bakeFile = a.value();
+    else if (a.is("--store")) o.storeFile = a.value();
+    else if (a.is("--local-patches")) o.localPatches = a.number<uint32_t>(64, 16384);
+    else if (a.is("--local-swaps")) o.localSwaps = a.number<uint32_t>(1, 4096);
     else if (a.is("--rebake")) o.rebake = true;
     else if (a.is("--iterative-bounces")) o.iterativeBounces = a.number<int>(1, 16);
     else if (a.is("--samples")) o.samples = a.number<uint32_t>(1, 256);

@@ -33,9 +33,12 @@ struct Options {
   uint32_t shadowCubeSize = 1024, shadowMapSize = 4096;  // passes::ShadowSettings defaults
   // Radiosity GI: the method, the bake file and the shared bake flags (apps/common/bake_flags.h),
   // whose defaults ask for the bake the bake app makes without options.
-  std::string gi = "auto";  // auto | multibounce | iterative | iterative-sparse | temporal | off
+  std::string gi = "auto";  // auto | multibounce | iterative | iterative-sparse | temporal | local | off
   std::filesystem::path bakeFile;    // default: bake/<scene file stem>.bounce-bake
   bool rebake = false;
+  std::filesystem::path storeFile;   // --gi local; default: bake/<scene file stem>.bounce-store
+  uint32_t localPatches = 4096;      // --gi local: the local set's budget N_L
+  uint32_t localSwaps = 64;          // --gi local: patches changed per update
   bake::BakeParams bakeParams;
   int iterativeBounces = 3;          // --gi iterative: products with F per frame
   uint32_t samples = 32;             // --gi temporal: samples per patch per frame (1..256)

@@ -144,6 +144,9 @@ class PatchStore {
   std::string renderMeshMismatch(const scene::Scene& renderScene) const;
   // bake::refineScene(source, patchSize()); throws bounce::Error when it does not fit.
   scene::Scene renderSceneFor(const scene::Scene& source) const;
+  // Every patch with its samples and the vertex weights, as the GI passes that light every
+  // patch of the scene take them (gi inject, gi spread); no triangles. Reads every chunk.
+  bake::PatchSet patchSet() const;
 
   struct Impl;
 

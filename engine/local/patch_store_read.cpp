@@ -192,4 +192,20 @@ scene::Scene PatchStore::renderSceneFor(const scene::Scene& source) const {
   return render;
 }
 
+bake::PatchSet PatchStore::patchSet() const {
+  bake::PatchSet set;
+  set.patchSize = patchSize();
+  set.samplesPerPatch = samplesPerPatch();
+  set.patches.reserve(patchCount());
+  set.samples.reserve(size_t(patchCount()) * samplesPerPatch());
+  for (uint32_t i = 0; i < patchCount(); ++i) {
+    set.patches.push_back(patch(i));
+    const std::span<const bake::PatchSample> s = samples(i);
+    set.samples.insert(set.samples.end(), s.begin(), s.end());
+  }
+  const std::span<const bake::VertexPatchWeights> w = vertexWeights();
+  set.vertexWeights.assign(w.begin(), w.end());
+  return set;
+}
+
 }  // namespace bounce::local

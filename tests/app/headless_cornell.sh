@@ -58,6 +58,21 @@ if grep -q "^gi gather" "$out/sparse.txt"; then echo "--gi iterative-sparse ran 
 grep -q "gi auto: iterative-sparse" "$out/auto.txt"
 grep -E "^gi bounce 1 +1 " "$out/auto.txt" || { echo "--gi auto: 'gi bounce 1' did not run once"; exit 1; }
 if grep -q "^gi gather" "$out/auto.txt"; then echo "--gi auto ran the gather where F is cheaper"; exit 1; fi
+# The local matrix (--gi local) with half the box's patches in the set, with validation: the
+# store is baked, then loaded; the local passes run on the frames that stream a new operator
+# (the first at least), not on every frame; no global bake is made.
+"$wt" --headless --validation --frames 6 --size 64x64 --patches 256 --rays 256 --gi local --local-patches 128 \
+  --local-swaps 64 --store "$out/cornell.bounce-store" --camera-path "$path" --out "$out/local" 2>&1 | tee "$out/local.txt"
+grep -q "cornell.bounce-store: not found, baking" "$out/local.txt"
+grep -q "gi: local matrix, 128 of" "$out/local.txt"
+for pass in "gi inject" "gi local stream" "gi local emission" "gi local gather" "gi local irradiance" "gi spread"; do
+  grep -E "^$pass +[1-6] " "$out/local.txt" || { echo "--gi local: '$pass' did not run"; exit 1; }
+done
+if grep -q "^gi gather" "$out/local.txt"; then echo "--gi local ran the global gather"; exit 1; fi
+"$wt" --headless --validation --frames 2 --size 64x64 --patches 256 --rays 256 --gi local --local-patches 128 \
+  --store "$out/cornell.bounce-store" --out "$out/local2" 2>&1 | tee "$out/local2.txt"
+grep -q "cornell.bounce-store: loaded" "$out/local2.txt"
+test -s "$out/local2/walkthrough.png"
 # Without GI: no bake, no GI passes.
 "$wt" --headless --frames 2 --size 64x64 --gi off --out "$out/nogi" | tee "$out/nogi.txt"
 if grep -q "^gi " "$out/nogi.txt"; then echo "--gi off ran GI passes"; exit 1; fi
