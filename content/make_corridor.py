@@ -19,6 +19,10 @@ self-contained glTF 2.0 file per N (docs/corridor.md says what it holds and why)
 - Materials: diffuse, no albedo above 0.8: white walls and ceiling, a grey floor, and side
   walls in four colours that change from room to room, so colour bleeding shows.
 - Camera: in room 0 at (0.4, 1.6, 2) (eye height), looking along +X through the doors.
+- --plain-emitters writes corridor-N-plain.gltf instead, the same scene with the lights as
+  plain emissive quads (no bounce_area_light): all their light then comes through the
+  radiosity, none is shaded analytically, and no renderer limit on the number of lights
+  applies (docs/corridor.md).
 - Deterministic: the same bytes on every run (content/camera-paths/corridor-walk.json is the
   matching camera path).
 
@@ -190,7 +194,7 @@ class Writer:
         self.nodes.append(node)
 
 
-def build(rooms):
+def build(rooms, area_lights=True):
     w = Writer()
     index = {name: i for i, (name, _) in enumerate(MATERIALS)}
     for room in range(rooms):
@@ -198,7 +202,8 @@ def build(rooms):
         w.mesh("room%d" % room, [(index[name], tris) for name, tris in surfaces.items()])
     for room in range(rooms):
         if not is_dark(room):
-            w.mesh("light%d" % room, [(LIGHT_MATERIAL, light_triangles(room))], {"bounce_area_light": True})
+            w.mesh("light%d" % room, [(LIGHT_MATERIAL, light_triangles(room))],
+                   {"bounce_area_light": True} if area_lights else None)
     # glTF cameras look along their local -Z: a quarter turn about +Y (clockwise seen from
     # above) makes that +X.
     w.nodes.append({"name": "camera", "camera": 0, "translation": [0.4, 1.6, 0.5 * ROOM_WIDTH],
@@ -224,8 +229,8 @@ def build(rooms):
     }
 
 
-def text(rooms):
-    return (json.dumps(build(rooms), indent=1) + "\n").encode()
+def text(rooms, area_lights=True):
+    return (json.dumps(build(rooms, area_lights), indent=1) + "\n").encode()
 
 
 def room_count(arg):
@@ -245,13 +250,15 @@ def main(argv):
     parser.add_argument("--out", default=here, help="folder of the files (default: content/)")
     parser.add_argument("--check", action="store_true",
                         help="write nothing; exit 1 if a file differs from what the script writes")
+    parser.add_argument("--plain-emitters", action="store_true",
+                        help="write corridor-N-plain.gltf: the lights as plain emissive quads, not area lights")
     args = parser.parse_args(argv)
     if not os.path.isdir(args.out):
         parser.error("--out %s: no such folder" % args.out)
     stale = 0
     for rooms in args.rooms or DEFAULT_ROOMS:
-        path = os.path.join(args.out, "corridor-%d.gltf" % rooms)
-        data = text(rooms)
+        path = os.path.join(args.out, "corridor-%d%s.gltf" % (rooms, "-plain" if args.plain_emitters else ""))
+        data = text(rooms, not args.plain_emitters)
         if args.check:
             try:
                 with open(path, "rb") as f:

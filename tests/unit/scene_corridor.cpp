@@ -15,16 +15,16 @@
 #include <map>
 #include <memory>
 #include <numeric>
-#include <random>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <sys/wait.h>
 
 #include "engine/camera/camera_path_file.h"
+#include "engine/error.h"
 #include "engine/scene/scene.h"
+#include "tests/unit/scene_fixture.h"
 
 using namespace bounce;
 namespace fs = std::filesystem;
@@ -365,21 +365,8 @@ bool havePython() { return std::system("python3 -c 'import sys; sys.exit(sys.ver
 
 std::string script() { return std::string("python3 '") + BOUNCE_CONTENT_DIR + "/make_corridor.py'"; }
 
-std::string readFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-struct TempDir {
-  fs::path path = fs::temp_directory_path() / ("bounce-corridor-" + std::to_string(std::random_device{}()));
-  TempDir() { fs::create_directories(path); }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
+using scene_test::readBytes;
+using scene_test::TempDir;
 
 TEST(CorridorScript, CommittedFilesAreTheScriptsOutput) {
   if (!havePython()) GTEST_SKIP() << "python3 (3.6 or later) not found: the generator is not checked";
@@ -392,7 +379,7 @@ TEST(CorridorScript, CommittedFilesAreTheScriptsOutput) {
     ASSERT_EQ(written, 0) << log;
     for (int rooms : {4, 16, 64}) {
       const std::string name = "corridor-" + std::to_string(rooms) + ".gltf";
-      EXPECT_EQ(readFile(dir.path / name), readFile(corridorPath(rooms))) << name << ", pass " << pass;
+      EXPECT_TRUE(readBytes(dir.path / name) == readBytes(corridorPath(rooms))) << name << ", pass " << pass;
     }
   }
 }
@@ -408,6 +395,25 @@ TEST(CorridorScript, CheckNamesAFileThatDiffers) {
   const auto [missing, why] = run(script() + " 16 --check --out '" + dir.path.string() + "'");
   EXPECT_EQ(missing, 1);
   EXPECT_NE(why.find("corridor-16.gltf: cannot read"), std::string::npos) << why;
+}
+
+TEST(CorridorScript, PlainEmittersAreTheSameSceneWithoutAreaLights) {
+  if (!havePython()) GTEST_SKIP() << "python3 (3.6 or later) not found: the generator is not checked";
+  TempDir dir;
+  const auto [status, output] = run(script() + " 16 --plain-emitters --out '" + dir.path.string() + "'");
+  ASSERT_EQ(status, 0) << output;
+  const scene::Scene plain = scene::loadScene(dir.path / "corridor-16-plain.gltf");
+  const scene::Scene& area = corridor(16);
+  EXPECT_TRUE(plain.lights.empty()) << "no analytic lights";
+  ASSERT_EQ(plain.triangleCount(), area.triangleCount());
+  ASSERT_EQ(plain.primitives.size(), area.primitives.size());
+  for (size_t i = 0; i < plain.primitives.size(); ++i) {
+    EXPECT_FALSE(plain.primitives[i].areaLight) << plain.primitives[i].name;
+    EXPECT_EQ(plain.materials.at(plain.primitives[i].material).emissive,
+              area.materials.at(area.primitives[i].material).emissive) << plain.primitives[i].name << " emits as before";
+  }
+  for (size_t i = 0; i < plain.indices.size(); ++i)
+    ASSERT_EQ(plain.vertices[plain.indices[i]].position, area.vertices[area.indices[i]].position) << "index " << i;
 }
 
 TEST(CorridorScript, BadArgumentsAreNamed) {
