@@ -18,10 +18,11 @@ namespace {
 constexpr uint32_t kFree = 0xffffffffu;
 
 // The staged buffers, in the order of their bindings' use.
-enum Which { kSlots, kAlbedo, kOutsideStart, kOutside, kRowStart, kRows, kR, kG, kB, kStagedCount };
-const char* const kNames[kStagedCount] = {"gi local slots",      "gi local albedo", "gi local outside rows",
-                                          "gi local outside",    "gi local rows",   "gi local row entries",
-                                          "gi local resolvent r", "gi local resolvent g", "gi local resolvent b"};
+enum Which { kSlots, kAlbedo, kOutsideStart, kOutside, kRowStart, kRows, kR, kG, kB, kMembers, kStagedCount };
+const char* const kNames[kStagedCount] = {
+    "gi local slots",       "gi local albedo",      "gi local outside rows", "gi local outside",
+    "gi local rows",        "gi local row entries", "gi local resolvent r",  "gi local resolvent g",
+    "gi local resolvent b", "gi local members"};
 
 }  // namespace
 
@@ -57,6 +58,7 @@ LocalGather::LocalGather(const vk::Context& ctx, uint32_t scenePatches, uint32_t
   ensureEntries(kOutside, 16);
   ensureEntries(kRows, 16);
   for (int c = 0; c < 3; ++c) ensureEntries(kR + c, P * P * 4);
+  ensureEntries(kMembers, VkDeviceSize(scenePatches) * 4);
   rowChunks_ = gi::rowGroupChunks(padded_, P * 4, limits, false, "local GI: a row of the resolvent");
   bounced_ = gi::zeroedBuffer(ctx, VkDeviceSize(scenePatches) * 16, "gi local bounced");
   e_ = gi::zeroedBuffer(ctx, P * 16, "gi local emission");
@@ -117,6 +119,10 @@ void LocalGather::stage(const local::LocalSnapshot& snapshot) {
   write(kOutside, outside.data(), outside.size() * 4);
   write(kRowStart, rowStart.data(), rowStart.size() * 4);
   write(kRows, rows.data(), rows.size() * 4);
+  std::vector<uint32_t> members(scenePatches_, 0);
+  for (uint32_t p : slots)
+    if (p != kFree) members[p] = 1;
+  write(kMembers, members.data(), members.size() * 4);
   // R per channel, rows padded to padded_ floats (the padding stays zero).
   for (int c = 0; c < 3; ++c) {
     const std::vector<float>& r = snapshot.resolvent[c];
@@ -139,8 +145,8 @@ VkDeviceSize LocalGather::bytes() const {
 
 std::vector<glm::vec3> LocalGather::readBounced() const { return gi::readVec3(bounced_, scenePatches_); }
 
-fg::BufferHandle LocalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h, bool boundary) {
-  if (!hasOperator()) return h;  // nothing streamed yet: H stays as it is
+LocalGather::Outputs LocalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h, bool boundary) {
+  if (!hasOperator()) return {h, {}, {}};  // nothing streamed yet: H stays as it is
   fg::BufferHandle dev[kStagedCount];
   for (int w = 0; w < kStagedCount; ++w) dev[w] = gi::import(graph, kNames[w], staged(w).device);
   if (pendingCopy_) {
@@ -241,7 +247,7 @@ fg::BufferHandle LocalGather::addToGraph(fg::Graph& graph, fg::BufferHandle b0, 
         push.counts = glm::uvec4(padded_, 0, 0, 0);
         gi::dispatch(ctx_, pc.cmd, irradiance_, w, push, gi::groups(padded_));
       });
-  return irr.h;
+  return {irr.h, irr.bounced, dev[kMembers]};
 }
 
 }  // namespace bounce::passes

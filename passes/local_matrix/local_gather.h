@@ -37,9 +37,14 @@ class LocalGather {
   bool hasOperator() const { return hasOperator_; }  // a snapshot was staged
   uint64_t version() const { return version_; }       // of the last snapshot staged
 
+  struct Outputs {
+    fg::BufferHandle h;        // the version written (the input's without an operator yet)
+    fg::BufferHandle bounced;  // b per scene patch, this frame's for members (none without an operator)
+    fg::BufferHandle members;  // uint per scene patch: 1 in the set (none without an operator)
+  };
   // b0: vec4 per scene patch (gi inject's); h: vec4 per scene patch, read and written.
-  // Returns the version of h written. boundary = false leaves the outside black.
-  fg::BufferHandle addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h, bool boundary = true);
+  // boundary = false leaves the outside black.
+  Outputs addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle h, bool boundary = true);
 
   VkDeviceSize bytes() const;  // the GPU buffers (not the staging)
   std::vector<glm::vec3> readBounced() const;  // b per scene patch (after a frame's fence)

@@ -4,6 +4,8 @@
 
 #include "engine/error.h"
 #include "engine/vk/binding_limits.h"
+#include "engine/local/far_field.h"
+#include "passes/local_matrix/far_field.h"
 #include "passes/radiosity/buffers.h"
 #include "passes/radiosity/inject.h"
 #include "passes/radiosity/spread.h"
@@ -21,12 +23,16 @@ LocalRadiosity::LocalRadiosity(const vk::Context& ctx, const bake::PatchSet& ps,
   std::vector<gpu::GiPatch> patches(n_);
   std::vector<local::PatchSite> sites(n_);
   std::vector<glm::vec3> albedo(n_);
+  std::vector<float> area(n_);
   for (uint32_t i = 0; i < n_; ++i) {
     const bake::Patch& p = ps.patches[i];
     patches[i] = {glm::vec4(p.albedo, 0), glm::vec4(p.emission, 0)};
     sites[i] = {p.centre, p.area};
     albedo[i] = p.albedo;
+    area[i] = p.area;
   }
+  if (options.farCluster > 0)
+    far_ = std::make_unique<FarFieldPass>(ctx, local::buildFarField(n_, rows, options.farCluster), area);
   streamer_ = std::make_unique<local::LocalStreamer>(std::move(sites), std::move(albedo), std::move(rows),
                                                      options.streamer);
   patches_ = gi::uploadBuffer(ctx, patches, "gi patches");
@@ -54,13 +60,16 @@ fg::BufferHandle LocalRadiosity::addToGraph(fg::Graph& graph, const gpu::FrameUn
   InjectPass::Targets in;
   in.b0 = gi::import(graph, "gi primary radiosity", primary_);
   const InjectPass::Targets b0 = inject_->addToGraph(graph, frame, shadows, patches, in);
-  const fg::BufferHandle h =
+  const LocalGather::Outputs local =
       gather_->addToGraph(graph, b0.b0, gi::import(graph, "gi patch irradiance", irradiance_), options_.boundary);
+  fg::BufferHandle h = local.h;
+  if (far_ && local.members.valid()) h = far_->addToGraph(graph, b0.b0, local.bounced, local.members, h);
   return spread_->addToGraph(graph, h, vertexIndirect);
 }
 
 VkDeviceSize LocalRadiosity::bytes() const {
-  return gi::bytesOf({&patches_, &primary_, &irradiance_}) + inject_->bytes() + gather_->bytes() + spread_->bytes();
+  return gi::bytesOf({&patches_, &primary_, &irradiance_}) + inject_->bytes() + gather_->bytes() + spread_->bytes() +
+         (far_ ? far_->bytes() : 0);
 }
 
 std::vector<glm::vec3> LocalRadiosity::readPrimary() const { return gi::readVec3(primary_, n_); }

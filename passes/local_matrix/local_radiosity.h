@@ -1,7 +1,8 @@
 #pragma once
 // The local-matrix GI of a scene far larger than one matrix, as one GiChain (docs/radiosity.md,
 // "The local matrix"): gi inject (B0 of every patch of the scene) -> [gi local stream] ->
-// gi local emission -> gi local gather -> gi local irradiance -> gi spread.
+// gi local emission -> gi local gather -> gi local irradiance -> [gi local far clusters ->
+// gi local far irradiance] -> gi spread.
 // A local::LocalStreamer keeps the local set and its exact operator on a worker thread from
 // the camera of each frame; prepare() hands it the camera and stages a newer operator when
 // one was published (the frame never waits for it); the chain then runs on that frame.
@@ -20,10 +21,12 @@ namespace bounce::passes {
 
 class InjectPass;
 class SpreadPass;
+class FarFieldPass;
 
 struct LocalGiOptions {
   local::StreamerOptions streamer;  // the set's budget, swaps per update, drift bound
   bool boundary = true;             // the light from outside the set (docs/radiosity.md)
+  uint32_t farCluster = 128;        // patches per cluster of the far field; 0: no far field
   uint64_t maxBindingBytes = 0;     // as RadiosityOptions::maxBindingBytes
 };
 
@@ -54,6 +57,7 @@ class LocalRadiosity : public GiChain {
   std::unique_ptr<InjectPass> inject_;
   std::unique_ptr<LocalGather> gather_;
   std::unique_ptr<SpreadPass> spread_;
+  std::unique_ptr<FarFieldPass> far_;
   std::unique_ptr<local::LocalStreamer> streamer_;
 };
 

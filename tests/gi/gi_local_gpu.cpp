@@ -14,6 +14,9 @@
 #include "engine/scene/scene.h"
 #include "engine/vk/context.h"
 #include "framegraph/pool.h"
+#include "engine/bake/reference.h"
+#include "engine/local/far_field.h"
+#include "passes/local_matrix/far_field.h"
 #include "passes/local_matrix/local_gather.h"
 #include "tests/support/vulkan_test.h"
 
@@ -24,6 +27,7 @@ namespace {
 struct Scene {
   bake::SparseMatrix F;
   std::vector<glm::vec3> albedo;
+  std::vector<float> area;
 };
 
 const Scene& cornell() {
@@ -36,7 +40,10 @@ const Scene& cornell() {
     bake::FormFactorOptions fo;
     fo.raysPerPatch = 256;
     r.F = bake::computeFormFactors(render, patches, fo);
-    for (const bake::Patch& p : patches.patches) r.albedo.push_back(p.albedo);
+    for (const bake::Patch& p : patches.patches) {
+      r.albedo.push_back(p.albedo);
+      r.area.push_back(p.area);
+    }
     return r;
   }();
   return s;
@@ -55,14 +62,16 @@ class GiLocalGpu : public test::VulkanTest {
  protected:
   // One GI frame of the nodes: B0 uploaded, H read back.
   std::vector<glm::vec3> frame(passes::LocalGather& gather, vk::Buffer& b0, vk::Buffer& h,
-                               const std::vector<glm::vec3>& primary, fg::ResourcePool& pool) {
+                               const std::vector<glm::vec3>& primary, fg::ResourcePool& pool,
+                               passes::FarFieldPass* far = nullptr) {
     std::vector<glm::vec4> padded(primary.size());
     for (size_t i = 0; i < primary.size(); ++i) padded[i] = glm::vec4(primary[i], 0);
     b0.upload(padded.data(), padded.size() * 16);
     fg::Graph g;
     const fg::BufferHandle in = g.importBuffer("b0", b0.buffer, {b0.size});
     const fg::BufferHandle out = g.importBuffer("h", h.buffer, {h.size}, fg::Access::None, fg::Access::HostRead);
-    gather.addToGraph(g, in, out);
+    const passes::LocalGather::Outputs o = gather.addToGraph(g, in, out);  // h: read back through its import
+    if (far) far->addToGraph(g, in, o.bounced, o.members, o.h);
     const fg::CompiledGraph plan = g.compile();
     ctx().submitAndWait([&](VkCommandBuffer cmd) { g.execute(plan, cmd, pool); });
     std::vector<glm::vec4> got(primary.size());
@@ -131,4 +140,49 @@ TEST_F(GiLocalGpu, BadSnapshotsAreNamed) {
   bad.resolvent[1].pop_back();
   EXPECT_THROW(gather.stage(bad), Error);
   EXPECT_THROW(passes::LocalGather(ctx(), n, n + 1, vk::bindingLimits(ctx())), Error);
+}
+
+// The far field after the local set's nodes: every patch outside the set gets H from its far
+// row and the clusters' radiosity (the CPU reference on the GPU's own B0 + b), members keep
+// their exact H; against the global solution the outside patches' light, measured.
+TEST_F(GiLocalGpu, TheFarFieldLightsThePatchesOutsideTheSet) {
+  const Scene& s = cornell();
+  const uint32_t n = s.F.rows, capacity = n / 2;
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<glm::vec3> b0(n);
+  for (glm::vec3& v : b0) v = glm::vec3(u(rng), u(rng), u(rng));
+  local::LocalMatrix m(s.albedo, capacity, rowsOf(s.F));
+  local::SetChange half;
+  for (uint32_t p = 0; p < capacity; ++p) half.entering.push_back(p);
+  m.apply(half);
+  const local::FarField far = local::buildFarField(n, rowsOf(s.F), 16);
+  passes::LocalGather gather(ctx(), n, capacity, vk::bindingLimits(ctx()));
+  passes::FarFieldPass farPass(ctx(), far, s.area);
+  gather.stage(local::snapshotOf(m));
+  vk::Buffer b0Buffer(ctx(), VkDeviceSize(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible,
+                      "b0");
+  vk::Buffer hBuffer(ctx(), VkDeviceSize(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible, "h");
+  std::vector<glm::vec4> zeros(n, glm::vec4(0));
+  hBuffer.upload(zeros.data(), zeros.size() * 16);
+  fg::ResourcePool pool(ctx().device(), ctx().physicalDevice());
+  const std::vector<glm::vec3> h = frame(gather, b0Buffer, hBuffer, b0, pool, &farPass);
+  const std::vector<glm::vec3> bounced = gather.readBounced();
+  std::vector<glm::vec3> radiosity(n);
+  for (uint32_t p = 0; p < n; ++p) radiosity[p] = b0[p] + bounced[p];
+  const std::vector<glm::dvec3> want = local::farIrradiance(far, s.area, radiosity);
+  const std::vector<glm::dvec3> members = m.irradiance(b0);
+  const std::vector<glm::dvec3> exact = bake::referenceIndirect(s.F, s.albedo, b0, bake::kInfiniteBounces);
+  double worst = 0, farError = 0;
+  uint32_t outside = 0;
+  for (uint32_t p = 0; p < n; ++p) {
+    const glm::dvec3& w = m.slotOf(p) >= 0 ? members[p] : want[p];
+    worst = std::max(worst, l1(glm::dvec3(h[p]) - w) / std::max(l1(w), 1e-12));
+    if (m.slotOf(p) < 0 && l1(exact[p]) > 0) farError += l1(glm::dvec3(h[p]) - exact[p]) / l1(exact[p]), ++outside;
+  }
+  EXPECT_LT(worst, 1e-5);
+  std::printf("far field, clusters of 16, %u patches outside the set: mean error of their H against the global "
+              "solution %.3f (black: 1)\n", outside, farError / outside);
+  EXPECT_LT(farError / outside, 0.5);
+  EXPECT_EQ(ctx().validationMessageCount(), 0u);
 }
