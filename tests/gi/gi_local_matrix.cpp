@@ -12,6 +12,7 @@
 #include "engine/bake/patches.h"
 #include "engine/bake/reference.h"
 #include "engine/error.h"
+#include "engine/local/far_field.h"
 #include "engine/local/local_matrix.h"
 #include "engine/scene/scene.h"
 
@@ -153,4 +154,29 @@ TEST(LocalMatrix, BadInputIsNamedAndChangesNothing) {
   EXPECT_EQ(m.size(), 3u);
   EXPECT_TRUE(m.slotOf(1) >= 0 && m.slotOf(2) >= 0 && m.slotOf(3) >= 0);
   EXPECT_THROW(m.irradiance(std::vector<glm::vec3>(3)), Error);
+}
+
+// The far rows sum each patch's row per cluster: under a uniform radiosity every patch's far
+// irradiance is its row sum, and a cluster's light reaches exactly the patches whose rows
+// name one of its patches.
+TEST(LocalMatrix, FarRowsSumTheFormFactorsPerCluster) {
+  const Scene& s = cornell();
+  const uint32_t n = s.F.rows;
+  const local::FarField far = local::buildFarField(n, rowsOf(s.F), 32);
+  EXPECT_EQ(far.clusters, (n + 31) / 32);
+  std::vector<float> area;
+  for (const local::PatchSite& site : s.sites) area.push_back(site.area);
+  const std::vector<glm::dvec3> h = local::farIrradiance(far, area, std::vector<glm::vec3>(n, glm::vec3(1)));
+  for (uint32_t j = 0; j < n; ++j) ASSERT_NEAR(h[j].x, s.F.rowSum(j), 1e-5) << "patch " << j;
+  // One lit cluster: only rows reaching it see light, as much as their entries into it.
+  std::vector<glm::vec3> one(n, glm::vec3(0));
+  for (uint32_t k = 64; k < 96 && k < n; ++k) one[k] = glm::vec3(2);
+  const std::vector<glm::dvec3> lit = local::farIrradiance(far, area, one);
+  for (uint32_t j = 0; j < n; ++j) {
+    double into = 0;
+    for (uint64_t e = s.F.rowStart[j]; e < s.F.rowStart[j + 1]; ++e)
+      if (s.F.column[e] >= 64 && s.F.column[e] < 96) into += s.F.value[e];
+    ASSERT_NEAR(lit[j].x, 2 * into, 1e-5) << "patch " << j;
+  }
+  EXPECT_THROW(local::buildFarField(n, rowsOf(s.F), 0), Error);
 }

@@ -15,6 +15,8 @@
 #include "forward_frag.spv.h"
 #include "gi_bounce_comp.spv.h"
 #include "gi_local_emission_comp.spv.h"
+#include "gi_local_far_clusters_comp.spv.h"
+#include "gi_local_far_irradiance_comp.spv.h"
 #include "gi_local_gather_comp.spv.h"
 #include "gi_local_irradiance_comp.spv.h"
 #include "gi_bounce_sparse_comp.spv.h"
@@ -53,6 +55,8 @@ TEST_F(ReflectedPipelineTest, EveryProductComputeShaderPassesValidation) {
       {"gi local emission", spv_gi_local_emission_comp},
       {"gi local gather", spv_gi_local_gather_comp},
       {"gi local irradiance", spv_gi_local_irradiance_comp},
+      {"gi local far clusters", spv_gi_local_far_clusters_comp},
+      {"gi local far irradiance", spv_gi_local_far_irradiance_comp},
   };
   for (const auto& [name, spirv] : shaders) {
     const vk::Pipeline p = vk::createComputePipeline(ctx(), spirv, name);
