@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <chrono>
+#include <cstdlib>
 #include <random>
 
 #include <lapacke.h>
@@ -340,4 +342,42 @@ TEST(LocalOperator, BadInputIsNamedAndChangesNothing) {
   expectMessage([&] { op.remove({6}); }, "slot 6 is not occupied");
   expectMessage([&] { op.remove({1, 1}); }, "given twice");
   expectMessage([&] { op.radiosity(std::vector<glm::dvec3>(3)); }, "a vector of 3 for 8 slots");
+}
+
+// Timings, not a test (run with --gtest_also_run_disabled_tests): adding and removing k
+// patches against a fresh factorization of the same set, side by side, at BOUNCE_SLOTS slots
+// (default 2048) with k = slots / 64 and 256 entries per row and column.
+TEST(LocalOperator, DISABLED_UpdateAgainstRefreshTimings) {
+  const char* env = std::getenv("BOUNCE_SLOTS");
+  const uint32_t C = env ? uint32_t(std::atoi(env)) : 2048u, k = C / 64, perRow = 256;
+  auto seconds = [](auto&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  std::mt19937 rng(1);
+  auto couplings = [&](uint32_t lo, uint32_t hi, float value) {
+    std::vector<Coupling> c;
+    for (uint32_t e = 0; e < perRow; ++e) c.push_back({lo + uint32_t(rng() % (hi - lo)), value / perRow});
+    return c;
+  };
+  LocalOperator op(C);
+  for (uint32_t first = 0; first < C - k; first += 512) {  // fill C - k slots in batches
+    std::vector<EnteringPatch> in;
+    const uint32_t count = std::min(512u, C - k - first);
+    for (uint32_t s = first; s < first + count; ++s)
+      in.push_back({s, glm::vec3(0.7f), couplings(0, first + count, 0.9f), first ? couplings(0, first, 0.45f)
+                                                                                 : std::vector<Coupling>{}});
+    op.add(in);
+  }
+  std::vector<uint32_t> leaving(k);
+  std::iota(leaving.begin(), leaving.end(), 0u);
+  const double remove = seconds([&] { op.remove(leaving); });
+  std::vector<EnteringPatch> in;
+  for (uint32_t s = 0; s < k; ++s)
+    in.push_back({s, glm::vec3(0.7f), couplings(k, C - k, 0.9f), couplings(k, C - k, 0.45f)});
+  const double add = seconds([&] { op.add(in); });
+  const double refresh = seconds([&] { op.refresh(); });
+  std::printf("%u slots, k = %u: remove %.3f s, add %.3f s, refresh %.3f s: add + remove = refresh / %.1f\n", C, k,
+              remove, add, refresh, refresh / (add + remove));
 }
