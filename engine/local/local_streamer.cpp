@@ -67,6 +67,18 @@ void LocalStreamer::waitUntilIdle() const {
   idle_.wait(lock, [this] { return (!pending_ && !busy_) || stop_ || error_; });
 }
 
+LocalStreamer::Check LocalStreamer::check() {
+  // Idle and held: the worker takes the lock before it starts an update.
+  std::unique_lock lock(mutex_);
+  idle_.wait(lock, [this] { return (!pending_ && !busy_) || stop_ || error_; });
+  Check c;
+  c.size = matrix_.size();
+  const auto start = std::chrono::steady_clock::now();
+  c.drift = matrix_.op().drift();  // one fresh factorization per channel
+  c.refreshSeconds = secondsSince(start);
+  return c;
+}
+
 std::optional<std::string> LocalStreamer::error() const {
   std::lock_guard lock(mutex_);
   return error_;

@@ -64,6 +64,13 @@ class LocalStreamer {
   std::shared_ptr<const LocalSnapshot> latest(uint64_t since) const;
   // Waits until the worker has nothing left to do for the last viewer (tests, benchmarks).
   void waitUntilIdle() const;
+  // Waits until idle, then measures the operator's drift against a fresh factorization and
+  // the seconds that factorization took (benchmarks: what a rebuild of the set costs).
+  struct Check {
+    double drift = 0, refreshSeconds = 0;
+    uint32_t size = 0;  // patches in the set
+  };
+  Check check();
   // The first error the worker met (a damaged store chunk, ...), if any; the last good
   // snapshot stays published.
   std::optional<std::string> error() const;

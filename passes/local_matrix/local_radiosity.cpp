@@ -1,5 +1,6 @@
 #include "passes/local_matrix/local_radiosity.h"
 
+#include <chrono>
 #include <string>
 
 #include "engine/error.h"
@@ -47,11 +48,16 @@ LocalRadiosity::LocalRadiosity(const vk::Context& ctx, const bake::PatchSet& ps,
 LocalRadiosity::~LocalRadiosity() = default;
 
 bool LocalRadiosity::prepare(const camera::CameraPose& camera) {
+  const auto start = std::chrono::steady_clock::now();
   streamer_->setViewer({camera.position, camera.forward()});
-  const std::shared_ptr<const local::LocalSnapshot> snapshot = streamer_->latest(gather_->version());
-  if (!snapshot) return false;
-  gather_->stage(*snapshot);
-  return true;
+  std::shared_ptr<const local::LocalSnapshot> snapshot = streamer_->latest(gather_->version());
+  const bool fresh = snapshot != nullptr;
+  if (fresh) {
+    gather_->stage(*snapshot);
+    inUse_ = std::move(snapshot);
+  }
+  lastPrepareMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return fresh;
 }
 
 fg::BufferHandle LocalRadiosity::addToGraph(fg::Graph& graph, const gpu::FrameUniforms& frame,

@@ -45,6 +45,10 @@ class LocalRadiosity : public GiChain {
   VkDeviceSize bytes() const override;
 
   local::LocalStreamer& streamer() { return *streamer_; }
+  // The operator the GPU holds (null before the first), and how long the last prepare() took
+  // on the frame thread (it never waits for the worker: this is its bookkeeping).
+  const std::shared_ptr<const local::LocalSnapshot>& inUse() const { return inUse_; }
+  double lastPrepareMs() const { return lastPrepareMs_; }
   const LocalGather& gather() const { return *gather_; }
   std::vector<glm::vec3> readPrimary() const;     // B0 per scene patch, of the last GI frame
   std::vector<glm::vec3> readIrradiance() const;  // H per scene patch
@@ -59,6 +63,8 @@ class LocalRadiosity : public GiChain {
   std::unique_ptr<SpreadPass> spread_;
   std::unique_ptr<FarFieldPass> far_;
   std::unique_ptr<local::LocalStreamer> streamer_;
+  std::shared_ptr<const local::LocalSnapshot> inUse_;
+  double lastPrepareMs_ = 0;
 };
 
 }  // namespace bounce::passes

@@ -79,6 +79,10 @@ TEST(LocalStreamer, PublishesTheExactOperatorOfItsSet) {
       ASSERT_NEAR(snap->resolvent[c][i], direct.op().resolvent(c)[i], 1e-6 * (1 + std::abs(direct.op().resolvent(c)[i])))
           << "channel " << c << " entry " << i;
   EXPECT_EQ(streamer.latest(snap->version), nullptr);  // nothing newer
+  const local::LocalStreamer::Check check = streamer.check();
+  EXPECT_EQ(check.size, 120u);
+  EXPECT_LT(check.drift, 1e-10);
+  EXPECT_GT(check.refreshSeconds, 0.0);
   // The viewer moves to the other corner: new versions, members change.
   streamer.setViewer({glm::vec3(450, 450, 500), {-1, 0, -1}});
   streamer.waitUntilIdle();
