@@ -56,34 +56,6 @@ std::string methodDescription(const Options& o, const passes::RadiosityOptions& 
 // one would need 12 N^2 bytes (3.2 GB here) and an N^3 LU to bake.
 constexpr uint32_t kLocalAbovePatches = 16384;
 
-// --gi local: the store at `file` when it is valid for the scene and the bake flags, else a
-// new one baked there.
-local::PatchStore openOrBakeStore(const Options& o, const scene::Scene& scene, const std::filesystem::path& file,
-                                  const bake::Progress& progress, cli::ProgressBar& bar) {
-  const bake::BakeParams& bp = o.bakeParams;
-  local::StoreParams params;
-  params.patches = bp.patches;
-  params.formFactors = bp.formFactors;
-  params.formFactors.jobs = 0;
-  if (!o.rebake) {
-    local::StoreOpenResult r = local::PatchStore::open(file, scene::hashScene(scene), params);
-    if (r.state == local::StoreState::Ok) {
-      std::printf("%s: loaded\n", file.string().c_str());
-      return std::move(*r.store);
-    }
-    std::printf("%s, baking\n", r.message.c_str());
-  }
-  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
-  local::StoreBakeOptions bo;
-  bo.jobs = bp.formFactors.jobs;
-  local::bakeStore(scene, params, file, bo, progress);
-  bar.finish();
-  local::StoreOpenResult r = local::PatchStore::open(file, scene::hashScene(scene), params);
-  if (r.state != local::StoreState::Ok) throw Error(r.message);
-  std::printf("wrote %s\n", file.string().c_str());
-  return std::move(*r.store);
-}
-
 }  // namespace
 
 std::unique_ptr<passes::Renderer> makeRenderer(const vk::Context& ctx, const scene::Scene& scene, const GiSetup& gi,
@@ -122,7 +94,15 @@ GiSetup setUpGi(const Options& o, const scene::Scene& scene, const std::filesyst
     bake::Progress progress;
     progress.cancel = cancel;
     progress.report = [&bar](const std::string& stage, double f) { bar.report(stage, f); };
-    gi.store = openOrBakeStore(o, scene, file, progress, bar);
+    local::StoreParams params;
+    params.patches = bp.patches;
+    params.formFactors = bp.formFactors;
+    local::StoreBakeOptions bo;
+    bo.jobs = bp.formFactors.jobs;
+    std::string log;
+    gi.store = local::openOrBakeStore(file, scene, params, bo, progress, &log, o.rebake);
+    bar.finish();
+    std::printf("%s", log.c_str());
     gi.renderScene = gi.store->renderSceneFor(scene);
     std::printf("gi: local matrix, %u of %u patches near the camera, %u changed an update, %.0f ms to load or bake\n",
                 std::min(o.localPatches, gi.store->patchCount()), gi.store->patchCount(), o.localSwaps,

@@ -115,6 +115,7 @@ void LocalStreamer::run() {
         }
         auto snapshot = std::make_shared<LocalSnapshot>(snapshotOf(matrix_));
         snapshot->drift = drift;
+        snapshot->changed = uint32_t(change.entering.size() + change.leaving.size());
         snapshot->updates = updates_;
         snapshot->refreshes = refreshes_;
         snapshot->updateSeconds = secondsSince(start);

@@ -36,6 +36,7 @@ struct LocalSnapshot {
   std::vector<float> resolvent[3];          // R_c, capacity^2, row-major, fp32
   double drift = 0;            // of the operator this was taken from (when measured; else 0)
   uint32_t updates = 0, refreshes = 0;  // applied so far
+  uint32_t changed = 0;        // patches that entered or left in the last update
   double updateSeconds = 0;    // of the last update (rank and apply)
 };
 

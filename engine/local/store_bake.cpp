@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <limits>
 
 #include "engine/bake/patches.h"
@@ -112,4 +113,29 @@ StoreBakeStats bakeStore(const scene::Scene& source, const StoreParams& params, 
   return stats;
 }
 
+PatchStore openOrBakeStore(const std::filesystem::path& path, const scene::Scene& source, const StoreParams& params,
+                           const StoreBakeOptions& options, const bake::Progress& progress, std::string* log,
+                           bool force) {
+  auto say = [log](const std::string& line) {
+    if (log) *log += line + "\n";
+    else std::printf("%s\n", line.c_str());
+  };
+  const uint64_t hash = scene::hashScene(source);
+  if (!force) {
+    StoreOpenResult r = PatchStore::open(path, hash, params);
+    if (r.state == StoreState::Ok) {
+      say(path.string() + ": loaded");
+      return std::move(*r.store);
+    }
+    say(r.message + ", baking");
+  }
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  bakeStore(source, params, path, options, progress);
+  StoreOpenResult r = PatchStore::open(path, hash, params);
+  if (r.state != StoreState::Ok) throw Error(r.message);
+  say("wrote " + path.string());
+  return std::move(*r.store);
+}
+
 }  // namespace bounce::local
+

@@ -48,4 +48,12 @@ struct StoreBakeStats {
 StoreBakeStats bakeStore(const scene::Scene& source, const StoreParams& params, const std::filesystem::path& path,
                          const StoreBakeOptions& options = {}, const bake::Progress& progress = {});
 
+// The store at `path` if it opens valid for this scene and these parameters (and `force` is
+// false), else a new one baked there (its folder made). What happened goes to *log as lines -
+// "<path>: loaded", "<path>: <why>, baking", "wrote <path>" - or to stdout when log is null.
+// Throws as bakeStore does, and bounce::Error if the new store does not open.
+PatchStore openOrBakeStore(const std::filesystem::path& path, const scene::Scene& source, const StoreParams& params,
+                           const StoreBakeOptions& options = {}, const bake::Progress& progress = {},
+                           std::string* log = nullptr, bool force = false);
+
 }  // namespace bounce::local
