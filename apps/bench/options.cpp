@@ -12,7 +12,7 @@
 namespace bounce::bench {
 namespace {
 
-const std::vector<std::string> kMethods = {"multibounce", "iterative", "iterative-sparse", "temporal"};
+const std::vector<std::string> kMethods = {"multibounce", "iterative", "iterative-sparse", "temporal", "local"};
 
 std::string methodList() {
   std::string s;
@@ -37,14 +37,21 @@ uint32_t temporalSamples(const std::string& flag, const std::string& text) {
 
 float blend(const std::string& flag, const std::string& text) { return cli::number<float>(flag, text, 0.0f, 0.999f); }
 
+uint32_t localBudget(const std::string& flag, const std::string& text) {
+  return cli::number<uint32_t>(flag, text, 64, 16384);
+}
+
+uint32_t opsBudget(const std::string& flag, const std::string& text) { return cli::number<uint32_t>(flag, text, 1, 4096); }
+
 // The defaults that depend on --quick.
-void completeDefaults(Options& o, bool framesGiven) {
+void completeDefaults(Options& o, bool framesGiven, bool localFramesGiven) {
   if (o.csvPath.empty()) o.csvPath = std::filesystem::path(o.jsonPath).replace_extension(".csv").string();
   if (o.bounces.empty())
     o.bounces = o.quick ? std::vector<int>{1, 3, 8, bake::kInfiniteBounces}
                         : std::vector<int>{1, 2, 3, 5, 8, bake::kInfiniteBounces};
   if (o.rays.empty()) o.rays = o.quick ? std::vector<uint32_t>{1024} : std::vector<uint32_t>{256, 1024};
   if (o.quick && !framesGiven) o.frames = 5;
+  if (o.quick && !localFramesGiven) o.localFrames = 8;
   if (o.samples.empty()) o.samples = o.quick ? std::vector<uint32_t>{8, 32} : std::vector<uint32_t>{8, 16, 32, 64, 128};
 }
 
@@ -54,9 +61,11 @@ std::string usage() {
   return R"(bench - the accuracy-vs-time sweep of bounce's GI methods
 
 usage: bench [--scene cornell-box|sponza|PATH[,...]]
-             [--methods multibounce,iterative,iterative-sparse,temporal]
+             [--methods multibounce,iterative,iterative-sparse,temporal,local]
              [--patches N,...] [--rays N,...] [--bounces K,...|inf] [--compression LIST]
              [--samples Q,...] [--blend w,...] [--vertex-gather R,...]
+             [--local-patches N,...] [--ops-budget K,...] [--local-frames N]
+             [--local-global-patches N] [--camera-path FILE] [--store-cache DIR]
              [--frames N] [--size WxH] [--jobs N] [--quick]
              [--reference-spp N] [--reference-cache DIR] [--no-reference]
              --json FILE [--csv FILE] [--report DIR]
@@ -92,6 +101,17 @@ and settings.
                    The temporal method samples the block16 matrix of the largest K (inf if
                    given); it also records the lag after a light jump, the flicker under
                    static light and the error along a smoothly moving light.
+  --local-patches  local: the local set's budgets N_L, 64..16384 (default 4096; at most the
+                   scene's patches). The local method bakes a scene-wide store per patch target
+                   and ray count (kept in --store-cache) and walks the scene's camera path
+                   (sponza-walk, corridor-walk, cornell-orbit; or --camera-path) with the
+                   local-matrix GI, SSIM measured at 3 frames of it
+  --ops-budget     local: patches changed per update of the local operator (default 64)
+  --local-frames   local: frames of the walk (default 24; quick 8)
+  --local-global-patches  local: also the global matrix of this many patches at the same
+                   sampled frames (default: none)
+  --camera-path    local: the walk instead of the scene's own
+  --store-cache    local: where stores are kept (default out/store-cache)
   --frames         timed frames per configuration (default 9; the median is recorded)
   --size           image size (default: Cornell 512x512, other scenes 1280x720)
   --quick          one patch count (the first; Cornell 1024), 1024 rays, bounces 1,3,8,inf,
@@ -118,13 +138,21 @@ Options parseOptions(const std::vector<std::string>& args) {
     o.help = true;
     return o;
   }
-  bool framesGiven = false;
+  bool framesGiven = false, localFramesGiven = false;
   cli::parseFlags(args, [&](cli::Args& a) {
     if (cli::parseBakeFlagList(a, o)) return true;
     if (a.is("--scene")) o.scenes = a.list(sceneName);
     else if (a.is("--methods")) o.methods = a.list(methodName);
     else if (a.is("--samples")) o.samples = a.list(temporalSamples);
     else if (a.is("--blend")) o.blends = a.list(blend);
+    else if (a.is("--local-patches")) o.localPatches = a.list(localBudget);
+    else if (a.is("--ops-budget")) o.opsBudgets = a.list(opsBudget);
+    else if (a.is("--local-frames")) {
+      localFramesGiven = true;
+      o.localFrames = a.number<uint32_t>(1, 100000);
+    } else if (a.is("--local-global-patches")) o.localGlobalPatches = a.number<uint32_t>(1, 100000);
+    else if (a.is("--camera-path")) o.cameraPath = a.value();
+    else if (a.is("--store-cache")) o.storeCache = a.value();
     else if (a.is("--frames")) {
       framesGiven = true;
       o.frames = a.number<uint32_t>(1, 10000);
@@ -144,7 +172,7 @@ Options parseOptions(const std::vector<std::string>& args) {
     return true;
   });
   if (o.jsonPath.empty()) throw Error("--json FILE is required");
-  completeDefaults(o, framesGiven);
+  completeDefaults(o, framesGiven, localFramesGiven);
   return o;
 }
 

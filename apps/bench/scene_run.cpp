@@ -24,19 +24,19 @@ std::filesystem::path scenePath(const std::string& name) {
   return name;
 }
 
-// A file-name-safe form of a label.
-std::string slug(std::string s) {
-  for (char& c : s)
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '-';
-  return s;
-}
-
 void savePng(const std::filesystem::path& p, const image::ImageRGBA8& img) {
   std::filesystem::create_directories(p.parent_path());
   image::writePng(p, img);
 }
 
 }  // namespace
+
+// A file-name-safe form of a label.
+std::string slug(std::string s) {
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '-';
+  return s;
+}
 
 void openScene(SceneRun& s, const std::string& name) {
   const Options& o = s.o;
@@ -94,18 +94,19 @@ void addAccuracy(SceneRun& s, passes::Renderer& r, const FrameSet& direct, nlohm
   ours.direct = direct.direct;
   ours.indirect = indirectOf(ours.full, ours.direct);
   rec.update(accuracyFields(ours, s.reference, s.display));
-  if (s.imageDir.empty()) return;
-  const std::string id = slug(recordLabel(rec));
+  if (!s.imageDir.empty()) rec["images"] = saveImages(s, slug(recordLabel(rec)), ours, s.reference);
+}
+
+nlohmann::json saveImages(SceneRun& s, const std::string& id, const FrameSet& ours, const FrameSet& reference) {
   const std::string dir = s.imageDir.filename().string();
   savePng(s.imageDir / (id + ".png"), displayImage(ours.full, s.display));
   savePng(s.imageDir / (id + "_indirect.png"), displayImage(ours.indirect, s.display));
-  savePng(s.imageDir / (id + "_error.png"), metrics::relativeErrorImage(ours.full, s.reference.full, 0.5));
-  savePng(s.imageDir / (id + "_error_indirect.png"),
-          metrics::relativeErrorImage(ours.indirect, s.reference.indirect, 0.5));
-  rec["images"] = {{"full", dir + "/" + id + ".png"},
-                   {"indirect", dir + "/" + id + "_indirect.png"},
-                   {"error", dir + "/" + id + "_error.png"},
-                   {"error_indirect", dir + "/" + id + "_error_indirect.png"}};
+  savePng(s.imageDir / (id + "_error.png"), metrics::relativeErrorImage(ours.full, reference.full, 0.5));
+  savePng(s.imageDir / (id + "_error_indirect.png"), metrics::relativeErrorImage(ours.indirect, reference.indirect, 0.5));
+  return {{"full", dir + "/" + id + ".png"},
+          {"indirect", dir + "/" + id + "_indirect.png"},
+          {"error", dir + "/" + id + "_error.png"},
+          {"error_indirect", dir + "/" + id + "_error_indirect.png"}};
 }
 
 }  // namespace bounce::bench

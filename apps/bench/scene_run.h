@@ -35,6 +35,9 @@ struct SceneRun {
   std::filesystem::path imageDir;  // report/<scene>/ when a report is written
 };
 
+// A file-name-safe form of a label (every character but letters and digits a '-').
+std::string slug(std::string s);
+
 // Loads the scene `name` into s - cornell-box, sponza (from ../shared) or a glTF path - with its
 // label, frame and image size.
 void openScene(SceneRun& s, const std::string& name);
@@ -46,5 +49,8 @@ void loadReference(SceneRun& s, const std::string& name);
 // Accuracy fields (and, with a report, the images) of the renderer's current frame; `direct`
 // holds the engine's direct-only frame of the same render mesh.
 void addAccuracy(SceneRun& s, passes::Renderer& r, const FrameSet& direct, nlohmann::json& rec);
+// Writes our full and indirect images and their error images against `reference` into the
+// report's folder as <id>.png, <id>_indirect.png, ...; returns the record's "images".
+nlohmann::json saveImages(SceneRun& s, const std::string& id, const FrameSet& ours, const FrameSet& reference);
 
 }  // namespace bounce::bench

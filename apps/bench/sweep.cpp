@@ -5,6 +5,7 @@
 #include <random>
 
 #include "apps/bench/bake_run.h"
+#include "apps/bench/local_sweep.h"
 #include "apps/bench/measure.h"
 #include "apps/bench/records.h"
 #include "apps/bench/temporal_sweep.h"
@@ -196,14 +197,19 @@ void sweepScene(const vk::Context& ctx, const Options& o, const std::string& nam
                 const bake::Progress& progress) {
   SceneRun s{o, ctx, bar, progress, out};
   openScene(s, name);
-  if (s.accuracy) loadReference(s, name);
-  for (uint32_t target : patchTargets(o, name)) {
-    PatchRun p;
-    p.target = target;
-    buildPatchSet(s, p);
-    for (uint32_t rays : o.rays) sweepRays(s, p, rays);
-    formFactorNoise(s, p);
+  const bool global =
+      wants(o, "multibounce") || wants(o, "iterative") || wants(o, "iterative-sparse") || wants(o, "temporal");
+  if (global) {
+    if (s.accuracy) loadReference(s, name);
+    for (uint32_t target : patchTargets(o, name)) {
+      PatchRun p;
+      p.target = target;
+      buildPatchSet(s, p);
+      for (uint32_t rays : o.rays) sweepRays(s, p, rays);
+      formFactorNoise(s, p);
+    }
   }
+  if (wants(o, "local")) sweepLocal(s, name);
 }
 
 }  // namespace bounce::bench

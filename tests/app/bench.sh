@@ -27,8 +27,19 @@ import json, sys
 doc = json.load(open(sys.argv[1]))
 recs = doc["records"]
 # K 1,3,8,inf x (block16, none) + iterative K 1,3,8 (dense and sparse F) + temporal Q 8, 32
-# (on block16 K=inf) + the vertex gather on block16 K=inf
-assert len(recs) == 17, len(recs)
+# (on block16 K=inf) + the vertex gather on block16 K=inf + the local matrix along the orbit
+assert len(recs) == 18, len(recs)
+# The local matrix: the whole small box fits its default budget, so its operator is exact and
+# streams in within the walk; the frame thread never waited; SSIM at the 3 sampled frames.
+local = [r for r in recs if r["method"] == "local"]
+assert len(local) == 1, local
+l = local[0]
+assert l["params"]["local_patches"] == l["params"]["patches"] and l["params"]["ops_budget"] == 64, l["params"]
+assert l["frames"] == 8 and l["sampled_frames"] == [2, 4, 6] and len(l["ssim_frames"]) == 3, l
+assert l["ssim"] == min(l["ssim_frames"]) and l["bake_s"]["store"] > 0 and l["gi_frames"] >= 1
+assert l["updates"] >= 1 and l["update_ms"] > 0 and l["rebuild_ms"] > 0 and l["drift_max"] < 1e-9, l
+assert 0 <= l["fill_frames"] < 8 and l["stream_lag_frames"] <= 8 and l["stall_frames"] == 0, l
+assert "gi local gather" in l["pass_ms"] and "gi gather" not in l["pass_ms"], l["pass_ms"]
 # The classic gather over F's non-zeros computes what the dense one does: the same images.
 dense = {r["params"]["bounces"]: r for r in recs if r["method"] == "iterative"}
 sparse = {r["params"]["bounces"]: r for r in recs if r["method"] == "iterative-sparse"}
@@ -71,7 +82,7 @@ for a in front:   # no Pareto record is dominated by another record
 PY
 csv="$out/bench.csv"
 head -1 "$csv" | grep -q '^scene,method,patches,.*,gi_ms,frame_ms,gi_bytes,.*,ssim,.*,ssim_indirect,'
-test "$(wc -l < "$csv")" -eq 18
+test "$(wc -l < "$csv")" -eq 19
 html="$out/report/index.html"
 for key in '<svg' 'Pareto front' 'full image SSIM' 'indirect-only SSIM' 'reference.png' '_error.png' '<table'; do
   grep -q "$key" "$html" || { echo "index.html lacks $key"; exit 1; }
