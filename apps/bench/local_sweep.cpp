@@ -124,9 +124,8 @@ std::vector<json> globalAccuracy(SceneRun& s, const std::vector<WalkFrame>& fram
   return out;
 }
 
-// How long a patch that came into range waits for the set: per frame the budget's core (its
-// 90 % most important patches, without hysteresis) against the operator in use, from the frame
-// the set first held its whole budget (the initial fill is fill_frames, not lag).
+// How long a patch that came into range waits for the set: per frame of the walk the budget's
+// core (its 90 % most important patches, without hysteresis) against the operator in use.
 struct LagTracker {
   static constexpr int kOut = -1, kIn = -2;  // outside the core; in the core and in the set
   std::vector<int> state;  // per patch: kOut, kIn, or the frame it joined the core
@@ -206,29 +205,51 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
   passes::LocalRadiosity& gi = *chain;
   passes::Renderer r(s.ctx, st.render, {}, std::move(chain));
   const local::LocalSet scorer(st.sites, lo.streamer.set);
+  // The set fills at the walk's first camera before the walk (as a level loads): small frames
+  // until the operator in use holds the whole budget.
+  const double fillStart = cli::nowSeconds();
+  uint32_t fillFrames = 0;
+  std::vector<profile::FrameTiming> giFrames;  // every frame that ran the local passes, filling or walking
+  auto timeFrame = [&](bool* ranGi) {
+    profile::FrameTiming t;
+    double end = 0;
+    *ranGi = false;
+    for (const fg::PassTiming& pt : r.timings()) {
+      t.passes.push_back({pt.name, pt.startMs, pt.durationMs});
+      end = std::max(end, pt.startMs + pt.durationMs);
+      *ranGi = *ranGi || pt.name == "gi local gather";
+    }
+    t.gpuMs = end;
+    if (*ranGi) giFrames.push_back(t);
+    return end;
+  };
+  auto full = [&] {
+    const auto& s = gi.inUse();
+    return s && uint32_t(std::count_if(s->patchInSlot.begin(), s->patchInSlot.end(), [](int p) { return p >= 0; })) ==
+                    lo.streamer.set.budget;
+  };
+  while (!full() && cli::nowSeconds() - fillStart < 3600) {
+    stopIfInterrupted();
+    if (const auto e = gi.error()) throw Error(*e);
+    r.renderOffscreen(frames.front().params, {32, 32}, false);
+    bool ranGi = false;
+    timeFrame(&ranGi);
+    ++fillFrames;
+  }
+  const double fillSeconds = cli::nowSeconds() - fillStart;
   LagTracker lag;
-  std::vector<profile::FrameTiming> giFrames;
   std::vector<double> frameMs, updateMs;
   double patchSeconds = 0, prepareMax = 0, driftMax = 0;
-  uint32_t stalls = 0, patchesChanged = 0;
-  int fillFrames = -1;  // the first frame whose operator held the whole budget
+  uint32_t stalls = 0, patchesChanged = 0, walkGiFrames = 0;
   uint64_t lastVersion = 0;
   std::vector<json> accuracy;
   for (uint32_t f = 0; f < frames.size(); ++f) {
     stopIfInterrupted();
     const WalkFrame& w = frames[f];
     r.renderOffscreen(w.params, s.extent, false);
-    profile::FrameTiming t;
-    double end = 0;
     bool ranGi = false;
-    for (const fg::PassTiming& pt : r.timings()) {
-      t.passes.push_back({pt.name, pt.startMs, pt.durationMs});
-      end = std::max(end, pt.startMs + pt.durationMs);
-      ranGi = ranGi || pt.name == "gi local gather";
-    }
-    t.gpuMs = end;
-    frameMs.push_back(end);
-    if (ranGi) giFrames.push_back(t);
+    frameMs.push_back(timeFrame(&ranGi));
+    walkGiFrames += ranGi;
     prepareMax = std::max(prepareMax, gi.lastPrepareMs());
     if (gi.lastPrepareMs() > 2.0) ++stalls;  // the frame thread never waits: this would show it
     const auto& inUse = gi.inUse();
@@ -244,11 +265,8 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
         lastVersion = inUse->version;
       }
     }
-    const uint32_t held = uint32_t(std::count(member.begin(), member.end(), uint8_t(1)));
-    if (fillFrames < 0 && held == lo.streamer.set.budget) fillFrames = int(f);
-    if (fillFrames >= 0)
-      lag.frame(f, scorer.scores({w.params.camera.position, w.params.camera.forward()}),
-                std::max(1u, uint32_t(0.9 * lo.streamer.set.budget)), member);
+    lag.frame(f, scorer.scores({w.params.camera.position, w.params.camera.forward()}),
+              std::max(1u, uint32_t(0.9 * lo.streamer.set.budget)), member);
     // The images of the middle sampled frame go to the report.
     const std::string id = f == frames.size() / 2 ? slug(s.label) + "-local-" + std::to_string(budget) + "-" +
                                                         std::to_string(ops) + "-" + std::to_string(st.patches.size())
@@ -256,13 +274,13 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
     if (w.sampled && s.accuracy) accuracy.push_back(frameAccuracy(s, r, w, id));
   }
   const local::LocalStreamer::Check check = gi.streamer().check();
-  if (const auto e = gi.streamer().error()) throw Error(*e);
+  if (const auto e = gi.error()) throw Error(*e);
   json rec = base;
   rec["method"] = "local";
   rec["params"]["local_patches"] = lo.streamer.set.budget;
   rec["params"]["ops_budget"] = ops;
   rec["frames"] = frames.size();
-  rec["gi_frames"] = giFrames.size();
+  rec["gi_frames"] = walkGiFrames;  // of the walk; gi_ms and pass_ms also count the fill's
   std::vector<double> giMs;
   for (const profile::FrameTiming& t : giFrames) {
     double sum = 0;
@@ -282,7 +300,8 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
   }
   rec["rebuild_ms"] = 1e3 * check.refreshSeconds;
   rec["drift_max"] = std::max(driftMax, check.drift);
-  rec["fill_frames"] = fillFrames;  // -1: never full during the walk
+  rec["fill_frames"] = fillFrames;  // before the walk, at its first camera
+  rec["fill_s"] = fillSeconds;
   rec["stream_lag_frames"] = lag.maxLag(uint32_t(frames.size()));
   rec["stream_lag_mean"] = lag.count ? lag.sum / lag.count : 0.0;
   rec["stall_frames"] = stalls;
@@ -292,7 +311,7 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
     if (a.contains("images")) rec["images"] = a["images"];
   std::printf("  local N_L=%-5u ops=%-4u gi %7.3f ms (%zu of %zu frames)  update %.0f ms, rebuild %.0f ms, drift %.1e, "
               "lag %u frames, %u stalls",
-              lo.streamer.set.budget, ops, rec.value("gi_ms", 0.0), giFrames.size(), frames.size(),
+              lo.streamer.set.budget, ops, rec.value("gi_ms", 0.0), size_t(walkGiFrames), frames.size(),
               rec.value("update_ms", 0.0), rec["rebuild_ms"].get<double>(), rec["drift_max"].get<double>(),
               rec["stream_lag_frames"].get<uint32_t>(), stalls);
   if (rec.contains("ssim")) std::printf("  SSIM min %.4f", rec["ssim"].get<double>());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
+#include <chrono>
 #include <string>
 
 #include "engine/error.h"
@@ -71,7 +72,7 @@ LocalGather::LocalGather(const vk::Context& ctx, uint32_t scenePatches, uint32_t
 
 LocalGather::~LocalGather() = default;
 
-void LocalGather::stage(const local::LocalSnapshot& snapshot) {
+void LocalGather::checkShape(const local::LocalSnapshot& snapshot) const {
   if (snapshot.capacity != capacity_ || snapshot.patchInSlot.size() != capacity_ ||
       snapshot.rows.size() != capacity_ || snapshot.outside.size() != capacity_ || snapshot.albedo.size() != capacity_)
     throw Error("local GI: a snapshot of " + std::to_string(snapshot.capacity) + " slots for " +
@@ -80,6 +81,39 @@ void LocalGather::stage(const local::LocalSnapshot& snapshot) {
     if (snapshot.resolvent[c].size() != size_t(capacity_) * capacity_)
       throw Error("local GI: a resolvent of " + std::to_string(snapshot.resolvent[c].size()) + " entries for " +
                   std::to_string(capacity_) + " slots");
+}
+
+void LocalGather::stageAsync(std::shared_ptr<const local::LocalSnapshot> snapshot) {
+  if (!canStage()) throw Error("local GI: a snapshot is still being staged or waits for its copy");
+  checkShape(*snapshot);
+  // The buffers that grow are sized here, on the frame thread, while the GPU uses none of them.
+  size_t outsideEntries = 0, rowEntries = 0;
+  for (uint32_t s = 0; s < capacity_; ++s) {
+    outsideEntries += snapshot->outside[s].size();
+    rowEntries += snapshot->rows[s].size();
+  }
+  ensureEntries(kOutside, outsideEntries * 8);
+  ensureEntries(kRows, rowEntries * 8);
+  filling_ = std::async(std::launch::async, [this, snapshot] {
+    fillStaging(*snapshot);
+    return snapshot->version;
+  });
+}
+
+bool LocalGather::poll() {
+  if (!filling_.valid() || filling_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+  version_ = filling_.get();  // rethrows what the fill threw: the operator in use stays
+  hasOperator_ = pendingCopy_ = true;
+  return true;
+}
+
+void LocalGather::stage(const local::LocalSnapshot& snapshot) {
+  stageAsync(std::make_shared<local::LocalSnapshot>(snapshot));
+  filling_.wait();
+  poll();
+}
+
+void LocalGather::fillStaging(const local::LocalSnapshot& snapshot) {
   // Everything is checked before the staging changes. Slots and albedo.
   std::vector<uint32_t> slots(padded_, kFree);
   std::vector<glm::vec4> albedo(padded_, glm::vec4(0));
@@ -108,9 +142,8 @@ void LocalGather::stage(const local::LocalSnapshot& snapshot) {
     rowStart[s + 1] = uint32_t(rows.size() / 2);
   }
   auto write = [&](int which, const void* data, VkDeviceSize bytes) {
-    ensureEntries(which, bytes);
     Staged& st = staged(which);
-    std::memcpy(st.staging.mapped, data, bytes);
+    std::memcpy(st.staging.mapped, data, bytes);  // sized by stageAsync
     st.used = std::max<VkDeviceSize>(bytes, 4);
   };
   write(kSlots, slots.data(), slots.size() * 4);
@@ -133,8 +166,6 @@ void LocalGather::stage(const local::LocalSnapshot& snapshot) {
       std::memcpy(dst + size_t(i) * padded_, r.data() + size_t(i) * capacity_, size_t(capacity_) * 4);
     st.used = VkDeviceSize(padded_) * padded_ * 4;
   }
-  version_ = snapshot.version;
-  hasOperator_ = pendingCopy_ = true;
 }
 
 VkDeviceSize LocalGather::bytes() const {

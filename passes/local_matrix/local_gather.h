@@ -11,6 +11,7 @@
 // reads H); a patch outside the set keeps the H and b it had when it last was a member. The
 // CPU reference is local::LocalMatrix::irradiance().
 #include <cstdint>
+#include <future>
 #include <memory>
 #include <vector>
 
@@ -30,9 +31,17 @@ class LocalGather {
   LocalGather(const vk::Context& ctx, uint32_t scenePatches, uint32_t capacity, const vk::BindingLimits& limits);
   ~LocalGather();
 
-  // Writes `snapshot` into the staging buffers (call between frames: the previous frame's
-  // fence has passed); the next addToGraph() copies it to the GPU in gi local stream. Throws
-  // bounce::Error for a snapshot of another capacity or naming patches beyond the scene.
+  // Starts writing `snapshot` into the staging buffers on a thread of its own (call between
+  // frames, after the previous frame's fence, and only when canStage()); poll() on a later
+  // frame says when it is there, and the next addToGraph() copies it to the GPU in
+  // gi local stream. The frame thread never waits for the copy into staging (200 MB of R at
+  // 4096 slots). Throws bounce::Error for a snapshot of another capacity; poll() rethrows what
+  // the fill met (patches beyond the scene), and the operator in use stays.
+  void stageAsync(std::shared_ptr<const local::LocalSnapshot> snapshot);
+  bool canStage() const { return !filling_.valid() && !pendingCopy_; }
+  // True once, on the first call after a started fill is done: a new operator to stream.
+  bool poll();
+  // stageAsync and wait (tests).
   void stage(const local::LocalSnapshot& snapshot);
   bool hasOperator() const { return hasOperator_; }  // a snapshot was staged
   uint64_t version() const { return version_; }       // of the last snapshot staged
@@ -51,6 +60,8 @@ class LocalGather {
 
  private:
   struct Staged;  // a device buffer and its host-visible staging twin
+  void checkShape(const local::LocalSnapshot& snapshot) const;
+  void fillStaging(const local::LocalSnapshot& snapshot);
   Staged& staged(int which);
   void ensureEntries(int which, VkDeviceSize bytes);
 
@@ -60,6 +71,7 @@ class LocalGather {
   bool hasOperator_ = false, pendingCopy_ = false;
   std::vector<vk::UnitChunk> rowChunks_;  // of R: whole groups of 64 rows per storage binding
   std::vector<std::unique_ptr<Staged>> staged_;
+  std::future<uint64_t> filling_;  // the fill of the staging, returning its snapshot's version
   vk::Buffer bounced_, e_, g_, b_;
   vk::Pipeline emission_, gather_, irradiance_;
 };

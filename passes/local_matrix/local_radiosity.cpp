@@ -50,12 +50,21 @@ LocalRadiosity::~LocalRadiosity() = default;
 bool LocalRadiosity::prepare(const camera::CameraPose& camera) {
   const auto start = std::chrono::steady_clock::now();
   streamer_->setViewer({camera.position, camera.forward()});
-  std::shared_ptr<const local::LocalSnapshot> snapshot = streamer_->latest(gather_->version());
-  const bool fresh = snapshot != nullptr;
-  if (fresh) {
-    gather_->stage(*snapshot);
-    inUse_ = std::move(snapshot);
+  // A finished fill is the operator in use from this frame on; then the next newer snapshot
+  // starts filling (the frame waits for neither).
+  bool fresh = false;
+  try {
+    fresh = gather_->poll();
+  } catch (const std::exception& e) {  // a snapshot the GPU cannot take: keep the last good one
+    if (!error_) error_ = e.what();
+    filling_.reset();
   }
+  if (fresh) inUse_ = std::move(filling_);
+  if (gather_->canStage() && !error_)
+    if (std::shared_ptr<const local::LocalSnapshot> next = streamer_->latest(gather_->version())) {
+      gather_->stageAsync(next);
+      filling_ = std::move(next);
+    }
   lastPrepareMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return fresh;
 }

@@ -8,6 +8,8 @@
 // one was published (the frame never waits for it); the chain then runs on that frame.
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -49,6 +51,9 @@ class LocalRadiosity : public GiChain {
   // on the frame thread (it never waits for the worker: this is its bookkeeping).
   const std::shared_ptr<const local::LocalSnapshot>& inUse() const { return inUse_; }
   double lastPrepareMs() const { return lastPrepareMs_; }
+  // The first problem a snapshot had on its way to the GPU, or the streamer's; the last good
+  // operator stays in use.
+  std::optional<std::string> error() const { return error_ ? error_ : streamer_->error(); }
   const LocalGather& gather() const { return *gather_; }
   std::vector<glm::vec3> readPrimary() const;     // B0 per scene patch, of the last GI frame
   std::vector<glm::vec3> readIrradiance() const;  // H per scene patch
@@ -63,8 +68,9 @@ class LocalRadiosity : public GiChain {
   std::unique_ptr<SpreadPass> spread_;
   std::unique_ptr<FarFieldPass> far_;
   std::unique_ptr<local::LocalStreamer> streamer_;
-  std::shared_ptr<const local::LocalSnapshot> inUse_;
+  std::shared_ptr<const local::LocalSnapshot> inUse_, filling_;
   double lastPrepareMs_ = 0;
+  std::optional<std::string> error_;
 };
 
 }  // namespace bounce::passes
