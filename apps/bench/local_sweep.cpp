@@ -207,6 +207,20 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
   const local::LocalSet scorer(st.sites, lo.streamer.set);
   // The set fills at the walk's first camera before the walk (as a level loads): small frames
   // until the operator in use holds the whole budget.
+  std::vector<double> frameMs, updateMs, snapshotMs;
+  double patchSeconds = 0, prepareMax = 0, driftMax = 0;
+  uint32_t stalls = 0, patchesChanged = 0, walkGiFrames = 0;
+  uint64_t lastVersion = 0;
+  auto noteSnapshot = [&] {  // the updates of the operators put in use, filling or walking
+    const auto& inUse = gi.inUse();
+    if (!inUse || inUse->version == lastVersion) return;
+    updateMs.push_back(1e3 * inUse->updateSeconds);
+    snapshotMs.push_back(1e3 * inUse->snapshotSeconds);
+    patchSeconds += inUse->updateSeconds;
+    patchesChanged += inUse->changed;
+    driftMax = std::max(driftMax, inUse->drift);
+    lastVersion = inUse->version;
+  };
   const double fillStart = cli::nowSeconds();
   uint32_t fillFrames = 0;
   std::vector<profile::FrameTiming> giFrames;  // every frame that ran the local passes, filling or walking
@@ -234,14 +248,11 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
     r.renderOffscreen(frames.front().params, {32, 32}, false);
     bool ranGi = false;
     timeFrame(&ranGi);
+    noteSnapshot();
     ++fillFrames;
   }
   const double fillSeconds = cli::nowSeconds() - fillStart;
   LagTracker lag;
-  std::vector<double> frameMs, updateMs;
-  double patchSeconds = 0, prepareMax = 0, driftMax = 0;
-  uint32_t stalls = 0, patchesChanged = 0, walkGiFrames = 0;
-  uint64_t lastVersion = 0;
   std::vector<json> accuracy;
   for (uint32_t f = 0; f < frames.size(); ++f) {
     stopIfInterrupted();
@@ -252,19 +263,11 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
     walkGiFrames += ranGi;
     prepareMax = std::max(prepareMax, gi.lastPrepareMs());
     if (gi.lastPrepareMs() > 2.0) ++stalls;  // the frame thread never waits: this would show it
-    const auto& inUse = gi.inUse();
+    noteSnapshot();
     std::vector<uint8_t> member(store.patchCount(), 0);
-    if (inUse) {
+    if (const auto& inUse = gi.inUse())
       for (int p : inUse->patchInSlot)
         if (p >= 0) member[p] = 1;
-      if (inUse->version != lastVersion) {
-        updateMs.push_back(1e3 * inUse->updateSeconds);
-        patchSeconds += inUse->updateSeconds;
-        patchesChanged += inUse->changed;
-        driftMax = std::max(driftMax, inUse->drift);
-        lastVersion = inUse->version;
-      }
-    }
     lag.frame(f, scorer.scores({w.params.camera.position, w.params.camera.forward()}),
               std::max(1u, uint32_t(0.9 * lo.streamer.set.budget)), member);
     // The images of the middle sampled frame go to the report.
@@ -292,11 +295,12 @@ json walkRecord(SceneRun& s, StoreRun& st, const std::vector<WalkFrame>& frames,
   rec["frame_ms"] = profile::computeStats(frameMs).medianMs;
   for (const profile::PassStats& p : profile::computePassStats(giFrames)) rec["pass_ms"][p.pass] = p.stats.medianMs;
   rec["gi_bytes"] = r.gi()->bytes();
-  rec["updates"] = updateMs.size();
+  rec["updates"] = updateMs.size();  // operators put in use, filling and walking
   if (!updateMs.empty()) {
     rec["update_ms"] = std::accumulate(updateMs.begin(), updateMs.end(), 0.0) / double(updateMs.size());
     rec["update_ms_max"] = *std::max_element(updateMs.begin(), updateMs.end());
     rec["update_ms_per_patch"] = patchesChanged ? 1e3 * patchSeconds / patchesChanged : 0.0;
+    rec["snapshot_ms"] = std::accumulate(snapshotMs.begin(), snapshotMs.end(), 0.0) / double(snapshotMs.size());
   }
   rec["rebuild_ms"] = 1e3 * check.refreshSeconds;
   rec["drift_max"] = std::max(driftMax, check.drift);

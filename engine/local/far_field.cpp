@@ -58,4 +58,20 @@ std::vector<glm::dvec3> farIrradiance(const FarField& far, const std::vector<flo
   return h;
 }
 
+std::vector<glm::dvec3> farBounces(const FarField& far, const std::vector<float>& area,
+                                   const std::vector<glm::vec3>& albedo, const std::vector<glm::vec3>& b0,
+                                   const std::vector<uint8_t>& member, std::vector<glm::vec3>& bounced,
+                                   uint32_t bounces) {
+  const size_t n = b0.size();
+  std::vector<glm::dvec3> h;
+  for (uint32_t k = 0; k < bounces; ++k) {
+    std::vector<glm::vec3> radiosity(n);
+    for (size_t j = 0; j < n; ++j) radiosity[j] = b0[j] + bounced[j];
+    h = farIrradiance(far, area, radiosity);
+    for (size_t j = 0; j < n; ++j)
+      if (!member[j]) bounced[j] = glm::vec3(glm::dvec3(albedo[j]) * h[j]);
+  }
+  return h;
+}
+
 }  // namespace bounce::local

@@ -27,9 +27,18 @@ struct FarField {
 // patch beyond `patches`.
 FarField buildFarField(uint32_t patches, const RowSource& rows, uint32_t clusterSize = 128);
 
-// The CPU reference of the GPU far field: H_j = sum_c F_jc B_c for every patch, with B_c the
+// The CPU reference of one far-field bounce: H_j = sum_c F_jc B_c for every patch, with B_c the
 // area-weighted mean of `radiosity` over cluster c.
 std::vector<glm::dvec3> farIrradiance(const FarField& far, const std::vector<float>& area,
                                       const std::vector<glm::vec3>& radiosity);
+
+// The CPU reference of the GPU's far field over `bounces` bounces: each bounce lights the
+// patches outside the set (member[j] == 0) from the clusters' B0 + b and sets their b_j to
+// rho_j H_j, so the next bounce carries it further; members keep their b. Returns the last
+// bounce's H (every patch); `bounced` ends as the GPU's does.
+std::vector<glm::dvec3> farBounces(const FarField& far, const std::vector<float>& area,
+                                   const std::vector<glm::vec3>& albedo, const std::vector<glm::vec3>& b0,
+                                   const std::vector<uint8_t>& member, std::vector<glm::vec3>& bounced,
+                                   uint32_t bounces);
 
 }  // namespace bounce::local

@@ -104,8 +104,9 @@ void LocalStreamer::run() {
         const SetChange change = set_.update(viewer, light);
         if (change.empty()) break;
         matrix_.apply(change);
+        const double updateSeconds = secondsSince(start);
         ++updates_;
-        double drift = 0;
+        double drift = 0;  // measured every driftCheckEvery updates (a fresh factorization: not the update's cost)
         if (updates_ % options_.driftCheckEvery == 0) {
           drift = matrix_.op().drift();
           if (drift > options_.driftBound) {
@@ -113,12 +114,14 @@ void LocalStreamer::run() {
             ++refreshes_;
           }
         }
+        const auto snapshotStart = std::chrono::steady_clock::now();
         auto snapshot = std::make_shared<LocalSnapshot>(snapshotOf(matrix_));
+        snapshot->snapshotSeconds = secondsSince(snapshotStart);
         snapshot->drift = drift;
         snapshot->changed = uint32_t(change.entering.size() + change.leaving.size());
         snapshot->updates = updates_;
         snapshot->refreshes = refreshes_;
-        snapshot->updateSeconds = secondsSince(start);
+        snapshot->updateSeconds = updateSeconds;
         std::lock_guard lock(mutex_);
         snapshot->version = (published_ ? published_->version : 0) + 1;
         published_ = std::move(snapshot);

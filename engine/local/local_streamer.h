@@ -37,7 +37,8 @@ struct LocalSnapshot {
   double drift = 0;            // of the operator this was taken from (when measured; else 0)
   uint32_t updates = 0, refreshes = 0;  // applied so far
   uint32_t changed = 0;        // patches that entered or left in the last update
-  double updateSeconds = 0;    // of the last update (rank and apply)
+  double updateSeconds = 0;    // of the last update: the ranking and the operator's downdate and update
+  double snapshotSeconds = 0;  // then taking this snapshot (R to fp32, the rows)
 };
 
 // The snapshot of a local matrix's current operator (version, drift and counts left for the

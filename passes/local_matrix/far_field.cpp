@@ -10,8 +10,10 @@
 
 namespace bounce::passes {
 
-FarFieldPass::FarFieldPass(const vk::Context& ctx, const local::FarField& far, const std::vector<float>& area)
-    : ctx_(ctx) {
+FarFieldPass::FarFieldPass(const vk::Context& ctx, const local::FarField& far, const std::vector<float>& area,
+                           uint32_t bounces)
+    : ctx_(ctx), bounces_(bounces) {
+  if (bounces == 0 || bounces > 16) throw Error("far field: " + std::to_string(bounces) + " bounces (use 1..16)");
   patches_ = uint32_t(far.rowStart.size() - 1);
   clusters_ = far.clusters;
   clusterSize_ = far.clusterSize;
@@ -35,51 +37,60 @@ FarFieldPass::FarFieldPass(const vk::Context& ctx, const local::FarField& far, c
 VkDeviceSize FarFieldPass::bytes() const { return gi::bytesOf({&area_, &rowStart_, &rows_, &clusterRadiosity_}); }
 
 fg::BufferHandle FarFieldPass::addToGraph(fg::Graph& graph, fg::BufferHandle b0, fg::BufferHandle bounced,
-                                          fg::BufferHandle members, fg::BufferHandle h) {
-  const fg::Access R = fg::Access::StorageReadCompute;
+                                          fg::BufferHandle members, fg::BufferHandle patches, fg::BufferHandle h) {
+  const fg::Access R = fg::Access::StorageReadCompute, RW = fg::Access::StorageReadWriteCompute;
   const fg::BufferHandle area = gi::import(graph, "gi local far areas", area_),
                          clusters = gi::import(graph, "gi local far clusters", clusterRadiosity_),
                          rowStart = gi::import(graph, "gi local far rows", rowStart_),
                          rows = gi::import(graph, "gi local far row entries", rows_);
-  struct Clusters {
-    fg::BufferHandle area, b0, bounced, out;
-  };
-  const auto& c = graph.addPass<Clusters>(
-      "gi local far clusters",
-      [&](fg::PassBuilder& b, Clusters& d) {
-        d.area = b.read(area, R);
-        d.b0 = b.read(b0, R);
-        d.bounced = b.read(bounced, R);
-        d.out = b.write(clusters, fg::Access::StorageWriteCompute);
-      },
-      [this](const Clusters& d, fg::PassContext& pc) {
-        vk::DescriptorWrites w;
-        gi::storageBuffers(w, 0, {pc.buffer(d.area), pc.buffer(d.b0), pc.buffer(d.bounced), pc.buffer(d.out)});
-        gpu::GiPush push{};
-        push.counts = glm::uvec4(clusters_, clusterSize_, patches_, 0);
-        gi::dispatch(ctx_, pc.cmd, clustersPipe_, w, push, gi::groups(clusters_));
-      });
-  struct Irradiance {
-    fg::BufferHandle members, rowStart, rows, clusters, h;
-  };
-  const auto& irr = graph.addPass<Irradiance>(
-      "gi local far irradiance",
-      [&](fg::PassBuilder& b, Irradiance& d) {
-        d.members = b.read(members, R);
-        d.rowStart = b.read(rowStart, R);
-        d.rows = b.read(rows, R);
-        d.clusters = b.read(c.out, R);
-        d.h = b.write(h, fg::Access::StorageReadWriteCompute);  // members keep theirs
-      },
-      [this](const Irradiance& d, fg::PassContext& pc) {
-        vk::DescriptorWrites w;
-        gi::storageBuffers(w, 0, {pc.buffer(d.members), pc.buffer(d.rowStart), pc.buffer(d.rows),
-                                  pc.buffer(d.clusters), pc.buffer(d.h)});
-        gpu::GiPush push{};
-        push.counts = glm::uvec4(patches_, 0, 0, 0);
-        gi::dispatch(ctx_, pc.cmd, irradiancePipe_, w, push, gi::groups(patches_));
-      });
-  return irr.h;
+  fg::BufferHandle radiosity = clusters;
+  for (uint32_t k = 0; k < bounces_; ++k) {
+    struct Clusters {
+      fg::BufferHandle area, b0, bounced, out;
+    };
+    const auto& c = graph.addPass<Clusters>(
+        "gi local far clusters",
+        [&](fg::PassBuilder& b, Clusters& d) {
+          d.area = b.read(area, R);
+          d.b0 = b.read(b0, R);
+          d.bounced = b.read(bounced, R);
+          d.out = b.write(radiosity, fg::Access::StorageWriteCompute);
+        },
+        [this](const Clusters& d, fg::PassContext& pc) {
+          vk::DescriptorWrites w;
+          gi::storageBuffers(w, 0, {pc.buffer(d.area), pc.buffer(d.b0), pc.buffer(d.bounced), pc.buffer(d.out)});
+          gpu::GiPush push{};
+          push.counts = glm::uvec4(clusters_, clusterSize_, patches_, 0);
+          gi::dispatch(ctx_, pc.cmd, clustersPipe_, w, push, gi::groups(clusters_));
+        });
+    struct Irradiance {
+      fg::BufferHandle members, rowStart, rows, clusters, h, patches, bounced;
+    };
+    const auto& irr = graph.addPass<Irradiance>(
+        "gi local far irradiance",
+        [&](fg::PassBuilder& b, Irradiance& d) {
+          d.members = b.read(members, R);
+          d.rowStart = b.read(rowStart, R);
+          d.rows = b.read(rows, R);
+          d.clusters = b.read(c.out, R);
+          d.h = b.write(h, RW);  // members keep theirs
+          d.patches = b.read(patches, R);
+          d.bounced = b.write(c.bounced, RW);  // outside patches get rho H
+        },
+        [this](const Irradiance& d, fg::PassContext& pc) {
+          vk::DescriptorWrites w;
+          gi::storageBuffers(w, 0, {pc.buffer(d.members), pc.buffer(d.rowStart), pc.buffer(d.rows),
+                                    pc.buffer(d.clusters), pc.buffer(d.h), pc.buffer(d.patches),
+                                    pc.buffer(d.bounced)});
+          gpu::GiPush push{};
+          push.counts = glm::uvec4(patches_, 0, 0, 0);
+          gi::dispatch(ctx_, pc.cmd, irradiancePipe_, w, push, gi::groups(patches_));
+        });
+    radiosity = c.out;
+    h = irr.h;
+    bounced = irr.bounced;
+  }
+  return h;
 }
 
 }  // namespace bounce::passes

@@ -6,10 +6,13 @@
 #include <chrono>
 #include <string>
 
+#include <glm/gtc/packing.hpp>
+
 #include "engine/error.h"
 #include "engine/vk/context.h"
 #include "gi_local_emission_comp.spv.h"
 #include "gi_local_gather_comp.spv.h"
+#include "gi_local_gather_half_comp.spv.h"
 #include "gi_local_irradiance_comp.spv.h"
 #include "passes/radiosity/buffers.h"
 
@@ -19,11 +22,24 @@ namespace {
 constexpr uint32_t kFree = 0xffffffffu;
 
 // The staged buffers, in the order of their bindings' use.
-enum Which { kSlots, kAlbedo, kOutsideStart, kOutside, kRowStart, kRows, kR, kG, kB, kMembers, kStagedCount };
+enum Which { kSlots, kAlbedo, kOutsideStart, kOutside, kRowStart, kRows, kR, kG, kB, kMembers, kScales, kStagedCount };
 const char* const kNames[kStagedCount] = {
     "gi local slots",       "gi local albedo",      "gi local outside rows", "gi local outside",
     "gi local rows",        "gi local row entries", "gi local resolvent r",  "gi local resolvent g",
-    "gi local resolvent b", "gi local members"};
+    "gi local resolvent b", "gi local members",     "gi local row scales"};
+
+// Row i of R - I of one channel as halves of the row scaled to its largest entry (padded
+// entries 0), and that scale: the half-precision layout of gi_local_gather_half.comp.
+float packRow(const float* r, uint32_t i, uint32_t n, uint32_t padded, uint16_t* out) {
+  float largest = 0;
+  for (uint32_t j = 0; j < n; ++j) largest = std::max(largest, std::abs(r[j] - (j == i ? 1.0f : 0.0f)));
+  const float scale = largest > 0 ? largest : 1.0f;
+  for (uint32_t j = 0; j < padded; ++j) {
+    const float m = j < n ? r[j] - (j == i ? 1.0f : 0.0f) : 0.0f;
+    out[j] = uint16_t(glm::packHalf1x16(m / scale));
+  }
+  return scale;
+}
 
 }  // namespace
 
@@ -45,8 +61,9 @@ void LocalGather::ensureEntries(int which, VkDeviceSize bytes) {
 }
 
 LocalGather::LocalGather(const vk::Context& ctx, uint32_t scenePatches, uint32_t capacity,
-                         const vk::BindingLimits& limits)
-    : ctx_(ctx), scenePatches_(scenePatches), capacity_(capacity), padded_(gi::paddedRows(capacity)) {
+                         const vk::BindingLimits& limits, bool halfResolvent)
+    : ctx_(ctx), scenePatches_(scenePatches), capacity_(capacity), padded_(gi::paddedRows(capacity)),
+      half_(halfResolvent) {
   if (scenePatches == 0 || capacity == 0 || capacity > scenePatches)
     throw Error("local GI: " + std::to_string(capacity) + " slots for a scene of " + std::to_string(scenePatches) +
                 " patches");
@@ -58,15 +75,18 @@ LocalGather::LocalGather(const vk::Context& ctx, uint32_t scenePatches, uint32_t
   ensureEntries(kRowStart, (P + 1) * 4);
   ensureEntries(kOutside, 16);
   ensureEntries(kRows, 16);
-  for (int c = 0; c < 3; ++c) ensureEntries(kR + c, P * P * 4);
+  const VkDeviceSize rowBytes = P * (half_ ? 2 : 4);
+  for (int c = 0; c < 3; ++c) ensureEntries(kR + c, P * rowBytes);
   ensureEntries(kMembers, VkDeviceSize(scenePatches) * 4);
-  rowChunks_ = gi::rowGroupChunks(padded_, P * 4, limits, false, "local GI: a row of the resolvent");
+  ensureEntries(kScales, 3 * P * 4);
+  rowChunks_ = gi::rowGroupChunks(padded_, rowBytes, limits, false, "local GI: a row of the resolvent");
   bounced_ = gi::zeroedBuffer(ctx, VkDeviceSize(scenePatches) * 16, "gi local bounced");
   e_ = gi::zeroedBuffer(ctx, P * 16, "gi local emission");
   g_ = gi::zeroedBuffer(ctx, P * 16, "gi local boundary");
   b_ = gi::zeroedBuffer(ctx, P * 16, "gi local radiosity");
   emission_ = vk::createComputePipeline(ctx, spv_gi_local_emission_comp, "gi local emission");
-  gather_ = vk::createComputePipeline(ctx, spv_gi_local_gather_comp, "gi local gather");
+  gather_ = half_ ? vk::createComputePipeline(ctx, spv_gi_local_gather_half_comp, "gi local gather")
+                  : vk::createComputePipeline(ctx, spv_gi_local_gather_comp, "gi local gather");
   irradiance_ = vk::createComputePipeline(ctx, spv_gi_local_irradiance_comp, "gi local irradiance");
 }
 
@@ -156,16 +176,24 @@ void LocalGather::fillStaging(const local::LocalSnapshot& snapshot) {
   for (uint32_t p : slots)
     if (p != kFree) members[p] = 1;
   write(kMembers, members.data(), members.size() * 4);
-  // R per channel, rows padded to padded_ floats (the padding stays zero).
+  // R per channel, rows padded to padded_ entries (the padding stays zero): fp32, or R - I in
+  // halves with a scale per row.
+  std::vector<float> scales(3 * size_t(padded_), 1.0f);
   for (int c = 0; c < 3; ++c) {
     const std::vector<float>& r = snapshot.resolvent[c];
     Staged& st = staged(kR + c);
-    float* dst = static_cast<float*>(st.staging.mapped);
-    std::memset(dst, 0, size_t(padded_) * padded_ * 4);
-    for (uint32_t i = 0; i < capacity_; ++i)
-      std::memcpy(dst + size_t(i) * padded_, r.data() + size_t(i) * capacity_, size_t(capacity_) * 4);
-    st.used = VkDeviceSize(padded_) * padded_ * 4;
+    st.used = VkDeviceSize(padded_) * padded_ * (half_ ? 2 : 4);
+    std::memset(st.staging.mapped, 0, st.used);
+    for (uint32_t i = 0; i < capacity_; ++i) {
+      const float* row = r.data() + size_t(i) * capacity_;
+      if (half_)
+        scales[size_t(c) * padded_ + i] =
+            packRow(row, i, capacity_, padded_, static_cast<uint16_t*>(st.staging.mapped) + size_t(i) * padded_);
+      else
+        std::memcpy(static_cast<float*>(st.staging.mapped) + size_t(i) * padded_, row, size_t(capacity_) * 4);
+    }
   }
+  write(kScales, scales.data(), scales.size() * 4);
 }
 
 VkDeviceSize LocalGather::bytes() const {
@@ -233,12 +261,13 @@ LocalGather::Outputs LocalGather::addToGraph(fg::Graph& graph, fg::BufferHandle 
         gi::dispatch(ctx_, pc.cmd, emission_, w, push, gi::groups(padded_));
       });
   struct Gather {
-    fg::BufferHandle r[3], e, b;
+    fg::BufferHandle r[3], scales, e, b;
   };
   const auto& gather = graph.addPass<Gather>(
       "gi local gather",
       [&](fg::PassBuilder& b, Gather& d) {
         for (int c = 0; c < 3; ++c) d.r[c] = b.read(dev[kR + c], R);
+        if (half_) d.scales = b.read(dev[kScales], R);
         d.e = b.read(emission.e, R);
         d.b = b.write(radiosity, fg::Access::StorageWriteCompute);
       },
@@ -249,7 +278,8 @@ LocalGather::Outputs LocalGather::addToGraph(fg::Graph& graph, fg::BufferHandle 
           const gi::RowRange rows = gi::chunkRows(c, gi::kGroup, padded_);
           vk::DescriptorWrites w;
           for (uint32_t k = 0; k < 3; ++k) w.buffer(k, S, pc.buffer(d.r[k]), window.offset, window.range);
-          gi::storageBuffers(w, 3, {pc.buffer(d.e), pc.buffer(d.b)});
+          if (half_) gi::storageBuffers(w, 3, {pc.buffer(d.scales), pc.buffer(d.e), pc.buffer(d.b)});
+          else gi::storageBuffers(w, 3, {pc.buffer(d.e), pc.buffer(d.b)});
           gpu::GiPush push{};
           push.counts = glm::uvec4(padded_, rows.first, padded_, 0);
           gi::dispatch(ctx_, pc.cmd, gather_, w, push, gi::groups(rows.count));

@@ -5,7 +5,8 @@
 //                        rows and resolvent from host-visible staging into the GPU buffers
 //   gi local emission    per slot: the boundary term g from the member's row outside the set
 //                        (the outside patches' B0 plus their bounced light b) and e = B0 + rho g
-//   gi local gather      per slot: B = R e, a dense row of the resolvent per channel
+//   gi local gather      per slot: B = R e, a dense row of the resolvent per channel (fp32), or
+//                        B = e + (R - I) e with R - I in halves scaled per row
 //   gi local irradiance  per member: H = g + F_LL B at its scene patch, and b = B - B0
 // B0 and H are per patch of the whole scene (gi inject writes B0 for every patch; gi spread
 // reads H); a patch outside the set keeps the H and b it had when it last was a member. The
@@ -27,8 +28,10 @@ namespace bounce::passes {
 
 class LocalGather {
  public:
-  // scenePatches: the patches of B0 and H; capacity: the local set's slots.
-  LocalGather(const vk::Context& ctx, uint32_t scenePatches, uint32_t capacity, const vk::BindingLimits& limits);
+  // scenePatches: the patches of B0 and H; capacity: the local set's slots. halfResolvent: R - I
+  // in half precision with a scale per row (half the bytes of fp32; error below 1e-3 of H).
+  LocalGather(const vk::Context& ctx, uint32_t scenePatches, uint32_t capacity, const vk::BindingLimits& limits,
+              bool halfResolvent = false);
   ~LocalGather();
 
   // Starts writing `snapshot` into the staging buffers on a thread of its own (call between
@@ -67,6 +70,7 @@ class LocalGather {
 
   const vk::Context& ctx_;
   uint32_t scenePatches_ = 0, capacity_ = 0, padded_ = 0;
+  bool half_ = false;
   uint64_t version_ = 0;
   bool hasOperator_ = false, pendingCopy_ = false;
   std::vector<vk::UnitChunk> rowChunks_;  // of R: whole groups of 64 rows per storage binding

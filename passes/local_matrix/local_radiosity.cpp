@@ -33,13 +33,14 @@ LocalRadiosity::LocalRadiosity(const vk::Context& ctx, const bake::PatchSet& ps,
     area[i] = p.area;
   }
   if (options.farCluster > 0)
-    far_ = std::make_unique<FarFieldPass>(ctx, local::buildFarField(n_, rows, options.farCluster), area);
+    far_ = std::make_unique<FarFieldPass>(ctx, local::buildFarField(n_, rows, options.farCluster), area,
+                                          options.farBounces);
   streamer_ = std::make_unique<local::LocalStreamer>(std::move(sites), std::move(albedo), std::move(rows),
                                                      options.streamer);
   patches_ = gi::uploadBuffer(ctx, patches, "gi patches");
   inject_ = std::make_unique<InjectPass>(ctx, ps);
   gather_ = std::make_unique<LocalGather>(ctx, n_, options.streamer.set.budget,
-                                          vk::bindingLimits(ctx, options.maxBindingBytes));
+                                          vk::bindingLimits(ctx, options.maxBindingBytes), options.halfResolvent);
   primary_ = gi::zeroedBuffer(ctx, VkDeviceSize(gi::paddedRows(n_)) * 16, "gi primary radiosity");
   irradiance_ = gi::rowVectorBuffer(ctx, gi::paddedRows(n_), uniformH_, "gi patch irradiance");
   spread_ = std::make_unique<SpreadPass>(ctx, ps, uniformH_);
@@ -78,7 +79,7 @@ fg::BufferHandle LocalRadiosity::addToGraph(fg::Graph& graph, const gpu::FrameUn
   const LocalGather::Outputs local =
       gather_->addToGraph(graph, b0.b0, gi::import(graph, "gi patch irradiance", irradiance_), options_.boundary);
   fg::BufferHandle h = local.h;
-  if (far_ && local.members.valid()) h = far_->addToGraph(graph, b0.b0, local.bounced, local.members, h);
+  if (far_ && local.members.valid()) h = far_->addToGraph(graph, b0.b0, local.bounced, local.members, patches, h);
   return spread_->addToGraph(graph, h, vertexIndirect);
 }
 

@@ -29,6 +29,8 @@ struct LocalGiOptions {
   local::StreamerOptions streamer;  // the set's budget, swaps per update, drift bound
   bool boundary = true;             // the light from outside the set (docs/radiosity.md)
   uint32_t farCluster = 128;        // patches per cluster of the far field; 0: no far field
+  uint32_t farBounces = 3;          // far-field bounces per GI frame (FarFieldPass)
+  bool halfResolvent = true;        // R - I in half precision on the GPU (LocalGather)
   uint64_t maxBindingBytes = 0;     // as RadiosityOptions::maxBindingBytes
 };
 

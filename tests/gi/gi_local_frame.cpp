@@ -45,6 +45,9 @@ TEST_F(GiLocalFrame, TheChainStreamsSettlesAndEqualsItsCpuReference) {
   passes::LocalGiOptions options;
   options.streamer.set.budget = uint32_t(bake.patches.size() / 2);
   options.streamer.set.maxSwaps = 32;
+  // No far field: its bounced light of outside patches would feed the boundary term on later
+  // GI frames (tests/gi/gi_local_gpu.cpp checks that part against its reference).
+  options.farCluster = 0;
   auto chain = std::make_unique<passes::LocalRadiosity>(ctx(), bake.patches, uint32_t(render.vertices.size()), rows,
                                                         options);
   passes::LocalRadiosity& gi = *chain;
@@ -67,7 +70,7 @@ TEST_F(GiLocalFrame, TheChainStreamsSettlesAndEqualsItsCpuReference) {
   r.renderOffscreen(frame, {32, 32}, false);
   EXPECT_FALSE(hasPass(r.plan(), "gi local gather")) << "nothing changed: the chain must not run";
   // The CPU reference of the operator in use: the same members in the same slots.
-  const std::shared_ptr<const local::LocalSnapshot> snap = gi.streamer().latest(0);
+  const std::shared_ptr<const local::LocalSnapshot> snap = gi.inUse();
   ASSERT_NE(snap, nullptr);
   EXPECT_EQ(snap->updates, (options.streamer.set.budget + 31) / 32);  // filled 32 patches an update
   std::vector<glm::vec3> albedo;

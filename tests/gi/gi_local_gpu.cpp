@@ -5,6 +5,7 @@
 // the binding size, and bad snapshots.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <random>
 
 #include "engine/bake/form_factors.h"
@@ -63,7 +64,7 @@ class GiLocalGpu : public test::VulkanTest {
   // One GI frame of the nodes: B0 uploaded, H read back.
   std::vector<glm::vec3> frame(passes::LocalGather& gather, vk::Buffer& b0, vk::Buffer& h,
                                const std::vector<glm::vec3>& primary, fg::ResourcePool& pool,
-                               passes::FarFieldPass* far = nullptr) {
+                               passes::FarFieldPass* far = nullptr, const vk::Buffer* patches = nullptr) {
     std::vector<glm::vec4> padded(primary.size());
     for (size_t i = 0; i < primary.size(); ++i) padded[i] = glm::vec4(primary[i], 0);
     b0.upload(padded.data(), padded.size() * 16);
@@ -71,7 +72,10 @@ class GiLocalGpu : public test::VulkanTest {
     const fg::BufferHandle in = g.importBuffer("b0", b0.buffer, {b0.size});
     const fg::BufferHandle out = g.importBuffer("h", h.buffer, {h.size}, fg::Access::None, fg::Access::HostRead);
     const passes::LocalGather::Outputs o = gather.addToGraph(g, in, out);  // h: read back through its import
-    if (far) far->addToGraph(g, in, o.bounced, o.members, o.h);
+    if (far) {
+      const fg::BufferHandle p = g.importBuffer("patches", patches->buffer, {patches->size});
+      far->addToGraph(g, in, o.bounced, o.members, p, o.h);
+    }
     const fg::CompiledGraph plan = g.compile();
     ctx().submitAndWait([&](VkCommandBuffer cmd) { g.execute(plan, cmd, pool); });
     std::vector<glm::vec4> got(primary.size());
@@ -89,9 +93,19 @@ TEST_F(GiLocalGpu, StreamAndGatherEqualTheCpuReference) {
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   std::vector<glm::vec3> b0(n);
   for (glm::vec3& v : b0) v = glm::vec3(u(rng), u(rng), u(rng));
-  for (VkDeviceSize cap : {VkDeviceSize(0), VkDeviceSize(32 * 1024)}) {  // one binding, then 2 chunks of R
+  // fp32 R in one binding, then in 2 chunks; R - I in halves (its error: below 1e-3 of H).
+  struct Case {
+    VkDeviceSize cap;
+    bool half;
+    double tolerance;
+  };
+  VkDeviceSize fp32Bytes = 0;
+  for (const Case& k : {Case{0, false, 1e-5}, Case{32 * 1024, false, 1e-5}, Case{0, true, 1e-3}}) {
+    const VkDeviceSize cap = k.cap;
     local::LocalMatrix m(s.albedo, capacity, rowsOf(s.F));
-    passes::LocalGather gather(ctx(), n, capacity, vk::bindingLimits(ctx(), cap));
+    passes::LocalGather gather(ctx(), n, capacity, vk::bindingLimits(ctx(), cap), k.half);
+    if (!k.half) fp32Bytes = gather.bytes();
+    else EXPECT_LT(gather.bytes(), fp32Bytes);
     vk::Buffer b0Buffer(ctx(), VkDeviceSize(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible,
                         "b0");
     vk::Buffer hBuffer(ctx(), VkDeviceSize(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible,
@@ -113,7 +127,9 @@ TEST_F(GiLocalGpu, StreamAndGatherEqualTheCpuReference) {
       double worst = 0;
       for (uint32_t p = 0; p < n; ++p)
         if (m.slotOf(p) >= 0) worst = std::max(worst, l1(glm::dvec3(h[p]) - want[p]) / l1(want[p]));
-      EXPECT_LT(worst, 1e-5) << (change == &first ? "first set" : "changed set") << ", cap " << cap;
+      EXPECT_LT(worst, k.tolerance) << (change == &first ? "first set" : "changed set") << ", cap " << cap
+                                    << (k.half ? ", half" : "");
+      if (k.half) std::printf("half-precision R - I: worst relative error of H %.2e\n", worst);
       if (change == &second)
         for (uint32_t p : second.leaving) EXPECT_EQ(h[p], previous[p]) << "patch " << p << " keeps its H";
       previous = h;
@@ -142,9 +158,10 @@ TEST_F(GiLocalGpu, BadSnapshotsAreNamed) {
   EXPECT_THROW(passes::LocalGather(ctx(), n, n + 1, vk::bindingLimits(ctx())), Error);
 }
 
-// The far field after the local set's nodes: every patch outside the set gets H from its far
-// row and the clusters' radiosity (the CPU reference on the GPU's own B0 + b), members keep
-// their exact H; against the global solution the outside patches' light, measured.
+// The far field after the local set's nodes, 3 bounces: every patch outside the set gets H
+// from its far row and the clusters' radiosity, and its bounced light for the next bounce (the
+// CPU reference from the members' bounced light of the same frame); members keep their exact
+// H; against the global solution the outside patches' light, measured for 1 and 3 bounces.
 TEST_F(GiLocalGpu, TheFarFieldLightsThePatchesOutsideTheSet) {
   const Scene& s = cornell();
   const uint32_t n = s.F.rows, capacity = n / 2;
@@ -156,33 +173,50 @@ TEST_F(GiLocalGpu, TheFarFieldLightsThePatchesOutsideTheSet) {
   local::SetChange half;
   for (uint32_t p = 0; p < capacity; ++p) half.entering.push_back(p);
   m.apply(half);
-  const local::FarField far = local::buildFarField(n, rowsOf(s.F), 16);
-  passes::LocalGather gather(ctx(), n, capacity, vk::bindingLimits(ctx()));
-  passes::FarFieldPass farPass(ctx(), far, s.area);
-  gather.stage(local::snapshotOf(m));
-  vk::Buffer b0Buffer(ctx(), VkDeviceSize(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible,
-                      "b0");
-  vk::Buffer hBuffer(ctx(), VkDeviceSize(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible, "h");
-  std::vector<glm::vec4> zeros(n, glm::vec4(0));
-  hBuffer.upload(zeros.data(), zeros.size() * 16);
-  fg::ResourcePool pool(ctx().device(), ctx().physicalDevice());
-  const std::vector<glm::vec3> h = frame(gather, b0Buffer, hBuffer, b0, pool, &farPass);
-  const std::vector<glm::vec3> bounced = gather.readBounced();
-  std::vector<glm::vec3> radiosity(n);
-  for (uint32_t p = 0; p < n; ++p) radiosity[p] = b0[p] + bounced[p];
-  const std::vector<glm::dvec3> want = local::farIrradiance(far, s.area, radiosity);
   const std::vector<glm::dvec3> members = m.irradiance(b0);
   const std::vector<glm::dvec3> exact = bake::referenceIndirect(s.F, s.albedo, b0, bake::kInfiniteBounces);
-  double worst = 0, farError = 0;
-  uint32_t outside = 0;
-  for (uint32_t p = 0; p < n; ++p) {
-    const glm::dvec3& w = m.slotOf(p) >= 0 ? members[p] : want[p];
-    worst = std::max(worst, l1(glm::dvec3(h[p]) - w) / std::max(l1(w), 1e-12));
-    if (m.slotOf(p) < 0 && l1(exact[p]) > 0) farError += l1(glm::dvec3(h[p]) - exact[p]) / l1(exact[p]), ++outside;
-  }
-  EXPECT_LT(worst, 1e-5);
-  std::printf("far field, clusters of 16, %u patches outside the set: mean error of their H against the global "
-              "solution %.3f (black: 1)\n", outside, farError / outside);
-  EXPECT_LT(farError / outside, 0.5);
+  const local::FarField far = local::buildFarField(n, rowsOf(s.F), 16);
+  std::vector<glm::vec4> patchData;  // GiPatch: albedo, emission
+  for (const glm::vec3& a : s.albedo) patchData.insert(patchData.end(), {glm::vec4(a, 0), glm::vec4(0)});
+  vk::Buffer patches(ctx(), patchData.size() * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible,
+                     "patches");
+  patches.upload(patchData.data(), patchData.size() * 16);
+  auto measure = [&](uint32_t bounces) {
+    passes::FarFieldPass farPass(ctx(), far, s.area, bounces);
+    passes::LocalGather gather(ctx(), n, capacity, vk::bindingLimits(ctx()));
+    gather.stage(local::snapshotOf(m));
+    vk::Buffer b0Buffer(ctx(), VkDeviceSize(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible,
+                        "b0");
+    vk::Buffer hBuffer(ctx(), VkDeviceSize(n) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostVisible,
+                       "h");
+    const std::vector<glm::vec4> zeros(n, glm::vec4(0));
+    hBuffer.upload(zeros.data(), zeros.size() * 16);
+    fg::ResourcePool pool(ctx().device(), ctx().physicalDevice());
+    const std::vector<glm::vec3> h = frame(gather, b0Buffer, hBuffer, b0, pool, &farPass, &patches);
+    const std::vector<glm::vec3> gpuBounced = gather.readBounced();
+    // The CPU reference from the members' bounced light as the frame made it.
+    std::vector<glm::vec3> bounced(n, glm::vec3(0));
+    std::vector<uint8_t> member(n, 0);
+    for (uint32_t p = 0; p < n; ++p)
+      if (m.slotOf(p) >= 0) member[p] = 1, bounced[p] = gpuBounced[p];
+    const std::vector<glm::dvec3> want = local::farBounces(far, s.area, s.albedo, b0, member, bounced, bounces);
+    double worst = 0, farError = 0;
+    uint32_t outside = 0;
+    for (uint32_t p = 0; p < n; ++p) {
+      const glm::dvec3& w = member[p] ? members[p] : want[p];
+      worst = std::max(worst, l1(glm::dvec3(h[p]) - w) / std::max(l1(w), 1e-12));
+      if (member[p]) continue;
+      worst = std::max(worst, l1(glm::dvec3(gpuBounced[p] - bounced[p])) / std::max(l1(glm::dvec3(bounced[p])), 1e-12));
+      if (l1(exact[p]) > 0) farError += l1(glm::dvec3(h[p]) - exact[p]) / l1(exact[p]), ++outside;
+    }
+    EXPECT_LT(worst, 1e-5) << bounces << " bounces";
+    std::printf("far field, clusters of 16, %u bounces, %u patches outside the set: mean error of their H against "
+                "the global solution %.3f (black: 1)\n",
+                bounces, outside, farError / outside);
+    return farError / outside;
+  };
+  const double one = measure(1), three = measure(3);
+  EXPECT_LT(one, 0.5);
+  EXPECT_LT(three, one);  // more bounces carry more of the outside's light
   EXPECT_EQ(ctx().validationMessageCount(), 0u);
 }

@@ -27,6 +27,7 @@
 #include "gi_local_far_clusters_comp.spv.h"
 #include "gi_local_far_irradiance_comp.spv.h"
 #include "gi_local_gather_comp.spv.h"
+#include "gi_local_gather_half_comp.spv.h"
 #include "gi_local_irradiance_comp.spv.h"
 #include "gi_temporal_comp.spv.h"
 #include "gi_temporal_prep_comp.spv.h"
@@ -123,7 +124,8 @@ TEST(SpirvReflect, ProductComputeShadersMatchTheirHandWrittenBindings) {
       {"gi local gather", spv_gi_local_gather_comp, {SB, SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
       {"gi local irradiance", spv_gi_local_irradiance_comp, {SB, SB, SB, SB, SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
       {"gi local far clusters", spv_gi_local_far_clusters_comp, {SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
-      {"gi local far irradiance", spv_gi_local_far_irradiance_comp, {SB, SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
+      {"gi local far irradiance", spv_gi_local_far_irradiance_comp, {SB, SB, SB, SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
+      {"gi local gather half", spv_gi_local_gather_half_comp, {SB, SB, SB, SB, SB, SB}, kGiPush, {64, 1, 1}},
   };
   for (const Layout& s : shaders) expectLayout(s);
   EXPECT_EQ(kGiPush, 32u);

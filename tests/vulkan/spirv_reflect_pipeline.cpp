@@ -18,6 +18,7 @@
 #include "gi_local_far_clusters_comp.spv.h"
 #include "gi_local_far_irradiance_comp.spv.h"
 #include "gi_local_gather_comp.spv.h"
+#include "gi_local_gather_half_comp.spv.h"
 #include "gi_local_irradiance_comp.spv.h"
 #include "gi_bounce_sparse_comp.spv.h"
 #include "gi_first_bounce_comp.spv.h"
@@ -57,6 +58,7 @@ TEST_F(ReflectedPipelineTest, EveryProductComputeShaderPassesValidation) {
       {"gi local irradiance", spv_gi_local_irradiance_comp},
       {"gi local far clusters", spv_gi_local_far_clusters_comp},
       {"gi local far irradiance", spv_gi_local_far_irradiance_comp},
+      {"gi local gather half", spv_gi_local_gather_half_comp},
   };
   for (const auto& [name, spirv] : shaders) {
     const vk::Pipeline p = vk::createComputePipeline(ctx(), spirv, name);
